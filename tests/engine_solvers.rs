@@ -124,3 +124,24 @@ fn delayed_step_stays_sharp_through_a_chain() {
     assert!(y[..at].iter().all(|&v| v == 0.0), "before the jump");
     assert!(y[at..].iter().all(|&v| v == 1.0), "from the jump on");
 }
+
+/// A delayed step integrated: y = ∫ step(t - 1 - 0.4) = max(0, t - 1.4). In f64 the image
+/// 1 + 0.4 is 1.3999999999999999 and 1.3999999999999999 - 0.4 is 0.9999999999999999, just
+/// before the jump: the first derivative after landing on the image must still see the jump
+/// (the delay's right-side read snaps to it). dopri5 integrates a piecewise-constant input
+/// exactly, so the only error is rounding, at any tolerance; before the snap, rtol 1e-3 gave
+/// y off by the first step after 1.4 times 35/384 (7.0e-3 here).
+#[test]
+fn delayed_jump_is_seen_when_the_image_rounds_below_it() {
+    let (jump, delay) = (std::hint::black_box(1.0f64), std::hint::black_box(0.4f64));
+    assert!(jump + delay - delay < jump, "the rounding this test is about");
+    for rtol in ["1e-3", "1e-6"] {
+        let (rec, _) = run(&format!(
+            "simulation: {{stop: 3, rtol: {rtol}, output_step: 0.01}}\n\
+             blocks:\n  w: {{type: step, time: 1}}\n  d: {{type: transport_delay, delay: 0.4, in: [w]}}\n  \
+             y: {{type: integrator, in: [d]}}\nrecord: [y]\n"
+        ));
+        let err = max_error(&rec, "y", 0.0, 3.0, |t| (t - 1.4).max(0.0));
+        assert!(err < 1e-12, "rtol {rtol}: max error {err}");
+    }
+}

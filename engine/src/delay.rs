@@ -26,6 +26,19 @@ pub const SEGMENT_POINTS: usize = 5;
 /// Where in the step they are taken.
 pub const SEGMENT_THETAS: [f64; SEGMENT_POINTS] = [0.0, 0.25, 0.5, 0.75, 1.0];
 
+/// The run loop's tolerance for "the same time" at `t`: two breakpoints closer than this are
+/// landed on once, and a right-side read looks this far ahead for a jump.
+pub fn time_eps(t: f64) -> f64 {
+    1e-12 * t.abs().max(1.0)
+}
+
+/// How far (at time `t`) a left-side read looks back for a jump: a few dozen ulps, more than
+/// the rounding of `t_b + D1 + ... + D4 - D4 - ... - D1`, far less than any step the solver
+/// takes except the shortest steps after an event.
+pub fn snap_left(t: f64) -> f64 {
+    64.0 * f64::EPSILON * t.abs().max(1.0)
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Segment {
     t0: f64,
@@ -108,23 +121,35 @@ impl DelayLine {
     /// The delayed output at `t`: the input at `t - delay`, or the initial output before the
     /// history starts. Never extrapolates: past the newest point it holds the newest value (the
     /// solver limits its step so that this does not happen beyond rounding).
+    ///
+    /// `t - delay` is rounded, and so is the image `t_b + delay` of a jump at `t_b` that the
+    /// solver lands on: landing exactly on the image can read just before the jump. So a
+    /// right-side read snaps up to a segment start within [`time_eps`] (the tolerance within
+    /// which the run loop treats two breakpoints as one; right-side reads happen only where
+    /// the solver has landed), and a left-side read snaps down to a segment end within a few
+    /// ulps ([`snap_left`], small, because left-side reads are also made inside steps).
     pub fn output(&self, t: f64, side: Side) -> f64 {
         let tau = t - self.delay;
         let (Some(first), Some(last)) = (self.segments.front(), self.segments.back()) else {
             return self.initial;
         };
-        if tau < first.t0 || (tau == first.t0 && side == Side::Left) {
+        // Where the segment is looked for; the value is taken at `tau` clamped into it.
+        let probe = match side {
+            Side::Right => tau + time_eps(t),
+            Side::Left => tau - snap_left(t),
+        };
+        if probe < first.t0 || (probe <= first.t0 && side == Side::Left) {
             return self.initial;
         }
         if tau >= last.t1 {
             return last.v[SEGMENT_POINTS - 1];
         }
-        // Right: the last segment starting at or before tau; Left: the first ending at or after.
+        // Right: the last segment starting at or before probe; Left: the first ending at or after.
         let fits = |i: usize| {
             let s = &self.segments[i];
             match side {
-                Side::Right => s.t0 <= tau && (tau < s.t1 || i + 1 == self.segments.len()),
-                Side::Left => tau <= s.t1 && (s.t0 < tau || i == 0),
+                Side::Right => s.t0 <= probe && (probe < s.t1 || i + 1 == self.segments.len()),
+                Side::Left => probe <= s.t1 && (s.t0 < probe || i == 0),
             }
         };
         let hint = self.cursor.get().min(self.segments.len() - 1);
@@ -134,12 +159,16 @@ impl DelayLine {
             hint + 1
         } else {
             match side {
-                Side::Right => self.segments.partition_point(|s| s.t0 <= tau) - 1,
-                Side::Left => self.segments.partition_point(|s| s.t1 < tau),
+                Side::Right => self.segments.partition_point(|s| s.t0 <= probe) - 1,
+                Side::Left => self
+                    .segments
+                    .partition_point(|s| s.t1 < probe)
+                    .min(self.segments.len() - 1),
             }
         };
         self.cursor.set(i);
-        self.segments[i].eval(tau)
+        let s = &self.segments[i];
+        s.eval(tau.clamp(s.t0, s.t1))
     }
 
     /// Number of stored segments (for memory checks).
@@ -191,5 +220,27 @@ mod tests {
         line.prune(2.5);
         assert_eq!(line.len(), 1);
         assert_eq!(line.output(2.5, Side::Left), 1.0);
+    }
+
+    #[test]
+    fn reads_snap_to_a_jump_across_rounding() {
+        // A jump at 1.0 seen through a delay of 0.4: in f64, 1.0 + 0.4 - 0.4 < 1.0.
+        let mut line = DelayLine::new(0.4, 0.0);
+        line.push(0.0, 1.0, [0.0; 5]);
+        line.push(1.0, 2.0, [1.0; 5]);
+        let image = std::hint::black_box(1.0f64) + 0.4;
+        assert!(image - 0.4 < 1.0);
+        assert_eq!(line.output(image, Side::Right), 1.0);
+        assert_eq!(line.output(image, Side::Left), 0.0);
+        // Rounding the other way: a left read just past the jump still gets the left value,
+        // a read well past it (a step inside the segment) the right one.
+        assert_eq!(line.output(1.4 + 4.0 * f64::EPSILON, Side::Left), 0.0);
+        assert_eq!(line.output(1.4 + 1e-9, Side::Left), 1.0);
+        // The start of the history: the initial value up to rounding below start + delay.
+        assert_eq!(line.output(0.4 - 1e-9, Side::Right), 0.0);
+        let mut from_one = DelayLine::new(0.4, -3.0);
+        from_one.push(1.0, 2.0, [5.0; 5]);
+        assert_eq!(from_one.output(image, Side::Right), 5.0);
+        assert_eq!(from_one.output(image, Side::Left), -3.0);
     }
 }

@@ -21,7 +21,9 @@ use std::collections::BinaryHeap;
 
 use crate::block::BlockError;
 use crate::compile::Model;
-use crate::delay::{interpolation_error, DelayLine, Side, SEGMENT_POINTS, SEGMENT_THETAS};
+use crate::delay::{
+    interpolation_error, time_eps, DelayLine, Side, SEGMENT_POINTS, SEGMENT_THETAS,
+};
 use crate::error::{Error, Result};
 use crate::options::{SimOptions, SolverKind};
 use crate::record::Recorder;
@@ -1066,10 +1068,6 @@ fn sign(v: f64) -> i8 {
 }
 
 /// Times closer than this count as the same time.
-fn time_eps(t: f64) -> f64 {
-    1e-12 * t.abs().max(1.0)
-}
-
 fn next_up(t: f64) -> f64 {
     let next = t + time_eps(t) * 1e-3;
     if next > t {
