@@ -25,11 +25,23 @@ proptest! {
     ///   This check is made for the departures of the experiment proper (t > 100 s): in the
     ///   start-up from T_amb, u2 is a pulse of thousands of %/s that 1 ms rows do not resolve.
     /// At least one such departure must happen, so the property is never vacuous.
+    ///
+    /// The setpoint must stay reachable, or u rests at 100 for good and never departs: at
+    /// steady state y = T_amb + Ks/a (u + Dfan) with Ks/a = 0.01/0.05 = 0.2 °C/%, so the rise
+    /// w1 - T_amb needs u = 5 (w1 - T_amb) - Dfan <= 100. The cases keep 1 °C of margin:
+    /// rise in [max(35 - T_amb, 5), min(40 - T_amb, 17)] and Dfan down to
+    /// max(-40, 5 (rise + 1) - 100). And the step must be large enough to drive u to a limit:
+    /// w1 >= 35 (a 4 °C step from w0 = 31; at 33 with T_amb = 28, To = 1, Td = 0.4 u stays
+    /// inside).
     #[test]
     fn integrator_limited_stays_inside_and_leaves_as_soon_as_u2_turns(
-        td in 0.2f64..0.4, to in 0.3f64..1.0, w1 in 33.0f64..40.0, dfan in -40.0f64..0.0,
+        td in 0.2f64..0.4, to in 0.3f64..1.0, rise_frac in 0.0f64..1.0, dfan_frac in 0.0f64..1.0,
         t_amb in 20.0f64..28.0,
     ) {
+        let (rise_lo, rise_hi) = ((35.0 - t_amb).max(5.0), (40.0 - t_amb).min(17.0));
+        let rise = rise_lo + rise_frac * (rise_hi - rise_lo);
+        let w1 = t_amb + rise;
+        let dfan = dfan_frac * (5.0 * (rise + 1.0) - 100.0).max(-40.0);
         let sets = [
             ("Td", num(td)), ("To", num(to)), ("w1", num(w1)), ("Dfan", num(dfan)),
             ("T_amb", num(t_amb)),
