@@ -97,7 +97,7 @@ struct RunArgs {
     /// Fail when the solver has taken this many steps (a budget that bounds any run).
     #[arg(long = "max-steps")]
     max_steps: Option<u64>,
-    /// Print run statistics to stderr.
+    /// Print run statistics (steps, evaluations, wall time of compile and simulate) to stderr.
     #[arg(long)]
     stats: bool,
     #[command(flatten)]
@@ -200,7 +200,9 @@ fn run(args: RunArgs) -> Result<(), String> {
         rig.warn_if_unused();
         return result;
     }
+    let compile_started = std::time::Instant::now();
     let mut model = load(&args.set)?;
+    let compile_time = compile_started.elapsed();
     rig.warn_if_unused();
     let options = run_options(&model, &args)?;
     if model.record.is_empty() {
@@ -214,6 +216,7 @@ fn run(args: RunArgs) -> Result<(), String> {
         pace_each_step: model.discrete.is_empty(),
         started: false,
     };
+    let run_started = std::time::Instant::now();
     let stats = match &args.out {
         None => {
             let stdout = io::stdout().lock();
@@ -227,11 +230,18 @@ fn run(args: RunArgs) -> Result<(), String> {
                 .map_err(|e| e.to_string())
         }),
     };
+    let run_time = run_started.elapsed();
     if let Some(report) = hook.report() {
         eprintln!("{report}");
     }
     let stats = stats?;
     if args.stats {
+        // Wall clock of this process's two phases (the run includes writing the rows).
+        eprintln!(
+            "compile {:.3} ms, simulate {:.3} ms",
+            compile_time.as_secs_f64() * 1e3,
+            run_time.as_secs_f64() * 1e3
+        );
         eprintln!(
             "{} accepted steps, {} rejected, {} events, {} breakpoints, {} rhs evaluations, {} output evaluations, {} rows",
             stats.accepted_steps,
