@@ -1,16 +1,23 @@
 #!/bin/sh
-# Peer comparison of the Fig. 3 loop: installs the peers, runs every tool at several tolerances,
-# writes results/<tool>_<tol>.csv, results/summary.csv, results/summary.md, results/work_precision.svg.
+# Peer comparison of the Fig. 3 loop: installs the peers, runs every tool at several tolerances
+# and solvers, and writes results/<tool>_<tol>.csv, results/timings.jsonl, results/summary.csv,
+# results/summary.md and results/work_precision.svg.
 # Usage: sh bench/peers/run_all.sh [RUNS]   (from anywhere; RUNS = timed repetitions, default 5)
+# Needs: python3 with venv, network for pip and apt (Scilab 6.1.1 from Debian), a Rust toolchain.
 set -e
 cd "$(dirname "$0")"; RUNS=${1:-5}; MAIN=$(cd ../.. && pwd)
-BS=${BLOCKSIM:-/tmp/target-peers/release/blocksim}
-[ -x "$BS" ] || (cd "$MAIN" && CARGO_TARGET_DIR=/tmp/target-peers cargo build --release)
+BS=${BLOCKSIM:-${CARGO_TARGET_DIR:-$MAIN/target}/release/blocksim}
+(cd "$MAIN" && cargo build --release --quiet)
+SUDO=$(command -v sudo >/dev/null && [ "$(id -u)" != 0 ] && echo sudo || true)
+apt_get() { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq --no-install-recommends "$@"; }
+[ -x /usr/bin/time ] || apt_get time
+python3 -c "import venv, ensurepip" 2>/dev/null || apt_get python3-venv
 [ -d .venv ] || python3 -m venv .venv
 .venv/bin/pip install -q numpy scipy matplotlib bdsim pathsim
-command -v scilab-cli >/dev/null || (apt-get update && apt-get install -y scilab-cli)
-[ -e /usr/share/scilab/modules/scicos/.libs/libsciscicos-cli.so ] || [ -e /usr/lib/x86_64-linux-gnu/scilab/libsciscicos.so ] || apt-get install -y --no-install-recommends scilab-full-bin || true
-mkdir -p results; PY=.venv/bin/python
+# scilab-cli alone lacks libsciscicos-cli.so, which xcos_simulate needs: scilab-full-bin has it.
+command -v scilab-cli >/dev/null || apt_get scilab-cli
+dpkg -s scilab-full-bin >/dev/null 2>&1 || apt_get scilab-full-bin
+mkdir -p results; PY=.venv/bin/python; rm -f results/*.csv
 $BS run fig03_peers.yaml --out results/blocksim_ref.csv --rtol 1e-12 --atol 1e-14 --output-step 0.01
 : > results/timings.jsonl
 rec() { # tool tol csv cmd...
@@ -18,16 +25,28 @@ rec() { # tool tol csv cmd...
   j=$($PY timerun.py "$RUNS" "$@") || j='{"rc":1}'
   echo "{\"tool\":\"$tool\",\"tol\":\"$tol\",\"csv\":\"$csv\",\"t\":$j}" >> results/timings.jsonl; echo "$tool $tol $j"
 }
-for r in 1e-3 1e-6 1e-9; do a=$(python3 -c "print('%g' % ($r*1e-3))")
-  rec blocksim $r results/blocksim_$r.csv sh -c "s=\$(date +%s.%N); $BS run fig03_peers.yaml --out results/blocksim_$r.csv --rtol $r --atol $a --output-step 0.01; e=\$(date +%s.%N); echo SIMTIME \$(echo \"\$e - \$s\" | bc) >&2"
-  rec scipy_RK45 $r results/scipy_$r.csv $PY scipy_fig03.py --rtol $r --atol $a --out results/scipy_$r.csv
+atol() { python3 -c "print('%g' % ($1*1e-3))"; }
+for r in 1e-3 1e-6 1e-9; do a=$(atol $r)
+  rec "blocksim dopri5" $r results/blocksim_$r.csv $BS run fig03_peers.yaml --out results/blocksim_$r.csv --rtol $r --atol $a --output-step 0.01 --stats
 done
-for r in 1e-3 1e-6; do a=$(python3 -c "print('%g' % ($r*1e-3))")
-  rec pathsim_RKDP54 $r results/pathsim_RKDP54_$r.csv $PY pathsim_fig03.py --solver RKDP54 --rtol $r --atol $a --out results/pathsim_RKDP54_$r.csv
+for h in 0.01 0.001; do
+  rec "blocksim rk4" "h=$h" results/blocksim_rk4_$h.csv $BS run fig03_peers.yaml --solver rk4 --step $h --out results/blocksim_rk4_$h.csv --output-step 0.01 --stats
 done
-rec pathsim_SSPRK22_dt0.01 default results/pathsim_SSPRK22.csv $PY pathsim_fig03.py --solver SSPRK22 --out results/pathsim_SSPRK22.csv
+for r in 1e-3 1e-6 1e-9; do a=$(atol $r)
+  rec "scipy RK45 (solve_ivp default)" $r results/scipy_RK45_$r.csv $PY scipy_fig03.py --method RK45 --rtol $r --atol $a --out results/scipy_RK45_$r.csv
+done
+for r in 1e-6 1e-9; do a=$(atol $r)
+  rec "scipy DOP853" $r results/scipy_DOP853_$r.csv $PY scipy_fig03.py --method DOP853 --rtol $r --atol $a --out results/scipy_DOP853_$r.csv
+done
+rec "PathSim SSPRK22 (default), dt 0.01" default results/pathsim_SSPRK22.csv $PY pathsim_fig03.py --solver SSPRK22 --out results/pathsim_SSPRK22.csv
+for r in 1e-3 1e-6; do a=$(atol $r)
+  rec "PathSim RKDP54" $r results/pathsim_RKDP54_$r.csv $PY pathsim_fig03.py --solver RKDP54 --rtol $r --atol $a --out results/pathsim_RKDP54_$r.csv
+done
 $PY bdsim_fig03.py > results/bdsim.txt 2>&1 || true
-for r in 1e-3 1e-6 1e-9; do a=$(python3 -c "print('%g' % ($r*1e-3))")
-  RTOL=$r ATOL=$a OUT=results/xcos_$r.csv SOLVER=-1 rec xcos_default $r results/xcos_$r.csv env RTOL=$r ATOL=$a OUT=results/xcos_$r.csv timeout 600 scilab-cli -nwni -quit -f xcos_fig03.sce || true
+for r in 1e-3 1e-6 1e-9; do a=$(atol $r)
+  rec "Xcos CVODE BDF/Newton (default)" $r results/xcos_$r.csv env RTOL=$r ATOL=$a OUT=results/xcos_$r.csv SOLVER=-1 timeout 600 scilab-cli -nwni -quit -f xcos_fig03.sce
+done
+for r in 1e-6 1e-9; do a=$(atol $r)
+  rec "Xcos LSodar" $r results/xcos_lsodar_$r.csv env RTOL=$r ATOL=$a OUT=results/xcos_lsodar_$r.csv SOLVER=0 timeout 600 scilab-cli -nwni -quit -f xcos_fig03.sce
 done
 $PY summarize.py

@@ -1,17 +1,19 @@
-"""Fig. 3 loop in plain scipy: method of steps with scipy's RK45 (the default of solve_ivp),
+"""Fig. 3 loop in plain scipy: method of steps with scipy's RK45 (the default of solve_ivp; or
+--method DOP853 / LSODA, any scipy.integrate OdeSolver with a dense output),
 stepped by hand between the breakpoints (step times 1, 10, 20 and their delay images +k*Td) with
 max_step = Td. The history is a hand-written interpolation: per accepted step, the state's own
 RK45 dense output (quartic), and for the algebraic signal u (which has direct feedthrough and so
 is not a state) a degree-4 polynomial through 5 values of u computed at the end of the step from
 the state's dense output and the history itself. Delayed lookups stay inside the delayed image of
 the current breakpoint interval (left/right limits taken right at jumps).
-Usage: scipy_fig03.py --rtol R --atol A --out f.csv"""
+Usage: scipy_fig03.py [--method RK45] --rtol R --atol A --out f.csv"""
 import bisect, time
 import numpy as np
-from scipy.integrate import RK45
+import scipy.integrate
 from common import *
 
 rtol = arg("--rtol", 1e-6); atol = arg("--atol", 1e-9); out = arg("--out", "scipy.csv")
+Method = getattr(scipy.integrate, arg("--method", "RK45"))
 a = 1 / To; a2 = a * a
 
 
@@ -86,7 +88,7 @@ def simulate():
     x = np.zeros(13); bps = breakpoints(); nfev = 0
     for a_, b_ in zip(bps[:-1], bps[1:]):
         lo_hi[:] = [a_ - Td, b_ - Td]
-        solver = RK45(rhs, a_, x, b_, max_step=Td, rtol=rtol, atol=atol)
+        solver = Method(rhs, a_, x, b_, max_step=Td, rtol=rtol, atol=atol)
         while solver.status == "running":
             solver.step()
             t0, t1 = solver.t_old, solver.t

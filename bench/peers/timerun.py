@@ -1,14 +1,18 @@
-"""Run a command N times: median whole-process wall time, median SIMTIME (the simulation call as
-the tool reports it on stderr), max RSS (/usr/bin/time -v). Prints one JSON line."""
+"""Run a command N times: median whole-process wall time, median simulation-call time (as the tool
+reports it on stderr: `SIMTIME <s>` from the peers' scripts, `simulate <ms> ms` from
+`blocksim run --stats`), max RSS (/usr/bin/time -v). Prints one JSON line."""
 import json, re, statistics, subprocess, sys, time
 n = int(sys.argv[1]); cmd = sys.argv[2:]
-walls, sims, rss = [], [], []
+walls, sims, compiles, rss = [], [], [], []
 for _ in range(n):
     t = time.perf_counter()
     p = subprocess.run(["/usr/bin/time", "-v"] + cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
     walls.append(time.perf_counter() - t)
     err = p.stderr + p.stdout
-    m = re.search(r"SIMTIME ([0-9.eE+-]+)", err); sims.append(float(m.group(1)) if m else float("nan"))
+    m = re.search(r"SIMTIME ([0-9.eE+-]+)", err)
+    b = re.search(r"simulate ([0-9.eE+-]+) ms", err)
+    sims.append(float(m.group(1)) if m else float(b.group(1)) * 1e-3 if b else float("nan"))
+    c = re.search(r"compile ([0-9.eE+-]+) ms", err); compiles.append(float(c.group(1)) * 1e-3 if c else float("nan"))
     rss.append(int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", err).group(1)))
     if p.returncode != 0: print(err[-2000:], file=sys.stderr)
-print(json.dumps({"wall": statistics.median(walls), "sim": statistics.median(sims), "rss_kb": max(rss), "runs": n, "rc": p.returncode}))
+print(json.dumps({"wall": statistics.median(walls), "sim": statistics.median(sims), "compile": statistics.median(compiles), "rss_kb": max(rss), "runs": n, "rc": p.returncode}))
