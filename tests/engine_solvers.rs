@@ -134,7 +134,10 @@ fn delayed_step_stays_sharp_through_a_chain() {
 #[test]
 fn delayed_jump_is_seen_when_the_image_rounds_below_it() {
     let (jump, delay) = (std::hint::black_box(1.0f64), std::hint::black_box(0.4f64));
-    assert!(jump + delay - delay < jump, "the rounding this test is about");
+    assert!(
+        jump + delay - delay < jump,
+        "the rounding this test is about"
+    );
     for rtol in ["1e-3", "1e-6"] {
         let (rec, _) = run(&format!(
             "simulation: {{stop: 3, rtol: {rtol}, output_step: 0.01}}\n\
