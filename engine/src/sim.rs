@@ -65,6 +65,36 @@ pub trait RunHook {
     }
 }
 
+/// The recorded blocks and every block they read through direct feedthrough, transitively, in
+/// execution order. A block outside it cannot change a recorded value at the same time point.
+fn record_cone(model: &Model) -> Vec<usize> {
+    let nb = model.blocks.len();
+    let mut needed = vec![false; nb];
+    let mut stack: Vec<usize> = model
+        .record
+        .iter()
+        .map(|&(_, s)| model.signal_owner[s].0)
+        .collect();
+    while let Some(b) = stack.pop() {
+        if std::mem::replace(&mut needed[b], true) {
+            continue;
+        }
+        let inputs = model.input_offset[b]..model.input_offset[b + 1];
+        for (i, k) in inputs.enumerate() {
+            if model.info[b]
+                .ports
+                .feedthrough
+                .get(i)
+                .copied()
+                .unwrap_or(true)
+            {
+                stack.push(model.signal_owner[model.input_signal[k]].0);
+            }
+        }
+    }
+    model.order.iter().copied().filter(|&b| needed[b]).collect()
+}
+
 /// f64 with a total order, for the breakpoint queue.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Time(f64);
@@ -254,6 +284,14 @@ impl<'m> System<'m> {
         }
     }
 
+    /// The outputs of the given blocks only (a subset of the execution order, in that order).
+    fn outputs_of(&mut self, blocks: &[usize], t: f64, x: &[f64], side: Side) {
+        self.output_evaluations += 1;
+        for &b in blocks {
+            self.block_output(b, t, x, side);
+        }
+    }
+
     /// The state derivatives at `(t, x)` (outputs first).
     pub fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64], side: Side) {
         self.rhs_evaluations += 1;
@@ -324,6 +362,10 @@ struct Run<'m, 'h> {
     /// Blocks that caused the breakpoint or event being handled (for delayed images).
     origins: Vec<usize>,
     row: Vec<f64>,
+    /// The blocks a recorded signal depends on within one time point (the recorded blocks and
+    /// their direct-feedthrough ancestors), in execution order: what a row on the output grid
+    /// evaluates, instead of every block.
+    record_cone: Vec<usize>,
     next_output: u64,
     output_count: u64,
 }
@@ -361,6 +403,7 @@ impl<'m, 'h> Run<'m, 'h> {
         let nd = model.delays.len();
         let nrec = model.record.len();
         let ndisc = model.discrete.len();
+        let cone = record_cone(model);
         let sys = System::new(model);
         Run {
             signals_end: vec![0.0; sys.signals.len()],
@@ -380,6 +423,7 @@ impl<'m, 'h> Run<'m, 'h> {
             sample_counts: vec![0; ndisc],
             origins: Vec::new(),
             row: vec![0.0; nrec],
+            record_cone: cone,
             next_output: 0,
             output_count,
             stats: RunStats::default(),
@@ -844,7 +888,9 @@ impl<'m, 'h> Run<'m, 'h> {
                         stepper.dense((grid - t) / h_step, &mut self.x_dense);
                         self.signals_end.copy_from_slice(&self.sys.signals);
                         let x = std::mem::take(&mut self.x_dense);
-                        self.sys.outputs(grid, &x, Side::Left);
+                        let cone = std::mem::take(&mut self.record_cone);
+                        self.sys.outputs_of(&cone, grid, &x, Side::Left);
+                        self.record_cone = cone;
                         self.x_dense = x;
                         self.emit_row(grid, recorder)?;
                         self.sys.signals.copy_from_slice(&self.signals_end);
