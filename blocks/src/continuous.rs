@@ -74,6 +74,7 @@ impl Block for Integrator {
             c: vec![1.0],
             d: vec![0.0],
             mode: None,
+            ..LinearModel::default()
         })
     }
 }
@@ -255,6 +256,7 @@ impl Block for IntegratorLimited {
             c: vec![1.0],
             d: vec![0.0],
             mode: Some(mode.to_string()),
+            ..LinearModel::default()
         })
     }
 }
@@ -404,6 +406,7 @@ impl TransferFcn {
             c: self.c.clone(),
             d: vec![self.d],
             mode: None,
+            ..LinearModel::default()
         }
     }
 }
@@ -717,6 +720,7 @@ impl Block for StateSpace {
             c: self.c.clone(),
             d: self.d.clone(),
             mode: None,
+            ..LinearModel::default()
         })
     }
 }

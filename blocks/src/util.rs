@@ -28,6 +28,7 @@ pub(crate) fn static_model(d: Vec<f64>, mode: Option<&str>) -> LinearModel {
         c: Vec::new(),
         d,
         mode: mode.map(str::to_string),
+        ..LinearModel::default()
     }
 }
 

@@ -86,9 +86,27 @@ pub struct TransportDelay {
     pub initial: f64,
 }
 
-/// A linear model `dx = A x + B u`, `y = C x + D u` of one block, at its current mode.
-/// Matrices are dense, row-major: `a` is `states x states`, `b` is `states x inputs`,
-/// `c` is `outputs x states`, `d` is `outputs x inputs`.
+/// A linear model of one block at its current mode, in the internal-delay form MATLAB's `ss`
+/// uses for delay systems:
+///
+/// ```text
+/// dx/dt  = A x + B [u; z]
+/// [y; v] = C x + D [u; z]
+/// z_j(t) = v_j(t - delays[j].delay)
+/// ```
+///
+/// `u` are the block's inputs and `y` its outputs (port order); `v_j`, `z_j` the input and
+/// output of the block's own internal delay `j` (an exact dead time between two of its internal
+/// signals, as the TOM1A physics has between the bulb and the heat; analysis keeps it as an
+/// exact `e^(-sD)`). The state `x` is the block's continuous states (as many as
+/// [`Ports::states`]) followed by [`LinearModel::extra_states`]: the states of a model the block
+/// is linearized through but does not integrate as continuous states (a sampled hardware block
+/// linearized through its physics). With no internal delay and no extra state this is the
+/// plain `dx = A x + B u`, `y = C x + D u`.
+///
+/// Matrices are dense, row-major, with `n = states + extra_states.len()`,
+/// `m = inputs + delays.len()`, `p = outputs + delays.len()`: `a` is `n x n`, `b` is `n x m`,
+/// `c` is `p x n`, `d` is `p x m`.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct LinearModel {
     pub a: Vec<f64>,
@@ -96,7 +114,34 @@ pub struct LinearModel {
     pub c: Vec<f64>,
     pub d: Vec<f64>,
     /// For a nonlinear block: the mode the slope belongs to (e.g. "linear", "at upper limit").
+    /// A block linearized through a model of something else (hardware) says so here too.
     pub mode: Option<String>,
+    /// States of the linear model beyond the block's continuous states, with their values at
+    /// the operating point.
+    pub extra_states: Vec<ModelState>,
+    /// The block's internal delays (`z_j(t) = v_j(t - delay)`), in the order of the last
+    /// columns of `b`, `d` and the last rows of `c`, `d`.
+    pub delays: Vec<InternalDelay>,
+}
+
+/// A named state of a block's linear model that is not one of its continuous states.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelState {
+    /// Short name, unique within the block (the analysis reports it as `<block>[<name>]`).
+    pub name: String,
+    /// Its value at the operating point.
+    pub value: f64,
+}
+
+/// An exact dead time inside a block's linear model: `output(t) = input(t - delay)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InternalDelay {
+    /// The delay, >= 0 (0 is a wire).
+    pub delay: f64,
+    /// Names of the delayed internal signal `v` and of the delay's output `z`, unique within
+    /// the block (the analysis reports them as `<block>:<name>`).
+    pub input: String,
+    pub output: String,
 }
 
 /// A failure raised by a block at run time (the hardware block is the main source).
@@ -153,10 +198,19 @@ pub trait Block: Send {
     }
 
     /// The linear model at `(t, x, u)` in the current mode; `None` when the block has none
-    /// (the linear analysis then reports the block by name).
+    /// (the linear analysis then reports the block by name). Must not do I/O: a hardware block
+    /// answers from its model of the hardware.
     fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
         None
     }
+
+    /// Called by linear analysis on a freshly compiled model, before it computes the operating
+    /// point (and so before the run to `--at T`): from now on the block must not talk to the
+    /// outside world. A hardware
+    /// block stands in with its model of the hardware (the `tom1a` block serves its virtual
+    /// rig in-process, whatever its backend, and writes no run log), so an analysis never
+    /// needs the rig plugged in. Nothing to do for every other block.
+    fn offline(&mut self) {}
 
     /// `Some` for a transport delay, whose history the engine keeps.
     fn transport_delay(&self) -> Option<TransportDelay> {

@@ -13,10 +13,16 @@
 //!
 //! 1. [`initial_operating_point`], or [`operating_point_at`] a time `T` (the run of
 //!    [`crate::sim::simulate_until`] to `T`): the states, the signals, and every block's mode,
-//!    as the simulation has them.
+//!    as the simulation has them. Both first put every block [`offline`]: a hardware block
+//!    then runs its model of the hardware instead of opening its port, so an analysis never
+//!    touches a rig.
 //! 2. [`Linearization::new`]: every block's [`LinearModel`](crate::block::LinearModel) at that
 //!    point (a nonlinear block gives the slope of its current mode, reported in
-//!    [`LinearSystem::modes`]); a positive transport delay stays a delay.
+//!    [`LinearSystem::modes`]); a positive transport delay stays a delay. A block's model may
+//!    have states of its own beyond the block's continuous states and internal delays of its
+//!    own (the TOM1A physics: four states, and the dead time between the bulb and the heat):
+//!    each internal delay becomes a pair of internal signals `v`, `z` (named
+//!    `<block>:<name>`) joined by an exact `e^(-sD)`, exactly like a transport-delay block.
 //! 3. [`Linearization::system`]: input points (a test input added at a signal, as Simulink's
 //!    linearization input perturbation, or a loop opened at a signal: its consumers read the
 //!    test input instead) and output signals give a [`LinearSystem`]. Only the blocks on a path
@@ -35,7 +41,8 @@
 //!    ```text
 //!    dx/dt  = A x + B [w; z]
 //!    [y; v] = C x + D [w; z]
-//!    z_j(t) = v_j(t - D_j)          (one pair per transport delay on the analysed path)
+//!    z_j(t) = v_j(t - D_j)          (one pair per transport delay on the analysed path, and
+//!                                    per internal delay of a block on it)
 //!    ```
 //!
 //!    `w` the external inputs, `y` the outputs, `v` the delay inputs, `z` the delay outputs.
@@ -68,7 +75,8 @@
 //!   "format": "blocksim-linearization", "version": 1,
 //!   "model": "<diagram name>",
 //!   "operating_point": {"t": <time>, "x": [<value of each state below>]},
-//!   "states":  ["<block>[k]", ...],          // n names; k = the block's local state index
+//!   "states":  ["<block>[k]", ...],          // n names; k = the block's local state index,
+//!                                            // or a name: a state of the block's own model
 //!   "inputs":  ["<name>", ...],              // the external inputs w (nw)
 //!   "outputs": ["<name>", ...],              // the outputs y (ny)
 //!   "delays":  [{"block": "<path>", "delay": D, "input": "<signal>", "output": "<signal>"}, ...],
@@ -90,6 +98,7 @@ use std::path::PathBuf;
 
 use nalgebra::{Complex, DMatrix};
 
+use crate::block::{InternalDelay, LinearModel, ModelState};
 use crate::compile::Model;
 use crate::delay::Side;
 use crate::error::{Error, Location};
@@ -158,10 +167,20 @@ pub type Result<T, E = LinearError> = std::result::Result<T, E>;
 /// `t`).
 pub use crate::sim::OperatingPoint;
 
+/// Tell every block that an analysis is under way ([`crate::block::Block::offline`]): no block
+/// talks to the outside world from now on (a hardware block uses its model of the hardware).
+/// The operating-point functions below call it first.
+pub fn offline(model: &mut Model) {
+    for b in model.blocks.iter_mut() {
+        b.offline();
+    }
+}
+
 /// Run the model to `t` ([`crate::sim::simulate_until`]) and return the operating point there;
 /// the blocks are left in their modes at `t`. `t` equal to the start time gives
 /// [`initial_operating_point`].
 pub fn operating_point_at(model: &mut Model, t: f64) -> Result<OperatingPoint> {
+    offline(model);
     if !t.is_finite() || t < model.options.start {
         return Err(LinearError::Invalid {
             what: "--at".into(),
@@ -181,6 +200,7 @@ pub fn operating_point_at(model: &mut Model, t: f64) -> Result<OperatingPoint> {
 /// their initial outputs), and the block modes settled there exactly as a run starts (sweeps
 /// of `update_mode` in execution order until nothing changes). Sets the modes in the blocks.
 pub fn initial_operating_point(model: &mut Model) -> Result<OperatingPoint> {
+    offline(model);
     let t = model.options.start;
     let mut x = vec![0.0; model.num_states()];
     for b in 0..model.blocks.len() {
@@ -229,17 +249,69 @@ pub fn initial_operating_point(model: &mut Model) -> Result<OperatingPoint> {
     .into())
 }
 
-/// One block's validated linear model.
+/// One block's validated linear model (the internal-delay form of
+/// [`LinearModel`](crate::block::LinearModel)).
 #[derive(Clone, Debug)]
 struct BlockLinear {
+    /// All states: the block's continuous ones (`nc`), then `extra`.
     n: usize,
+    nc: usize,
+    /// All inputs: the block's (`mi`), then the outputs `z` of its internal delays.
     m: usize,
+    mi: usize,
+    /// All outputs: the block's (`po`), then the inputs `v` of its internal delays.
     p: usize,
+    po: usize,
     a: Vec<f64>,
     b: Vec<f64>,
     c: Vec<f64>,
     d: Vec<f64>,
     mode: Option<String>,
+    extra: Vec<ModelState>,
+    delays: Vec<InternalDelay>,
+    /// The first of the block's `2 * delays.len()` internal signals (after the diagram's):
+    /// `v_0 .. v_{nd-1}`, then `z_0 .. z_{nd-1}`.
+    internal: usize,
+}
+
+impl BlockLinear {
+    /// A static gain `y = d u` with `m` inputs and `p` outputs.
+    fn gain(m: usize, p: usize, d: Vec<f64>) -> BlockLinear {
+        BlockLinear {
+            n: 0,
+            nc: 0,
+            m,
+            mi: m,
+            p,
+            po: p,
+            a: vec![],
+            b: vec![],
+            c: vec![],
+            d,
+            mode: None,
+            extra: vec![],
+            delays: vec![],
+            internal: 0,
+        }
+    }
+
+    /// The signal that column `q` of `b`/`d` reads (`ins`: the block's input signals).
+    fn input_signal(&self, ins: &[usize], q: usize) -> usize {
+        if q < self.mi {
+            ins[q]
+        } else {
+            self.internal + self.delays.len() + (q - self.mi)
+        }
+    }
+
+    /// The signal that row `r` of `c`/`d` drives (`o0`: the block's first output signal).
+    fn output_signal(&self, o0: usize, r: usize) -> usize {
+        if r < self.po {
+            o0 + r
+        } else {
+            self.internal + (r - self.po)
+        }
+    }
 }
 
 /// What one block is, linearly.
@@ -254,6 +326,72 @@ enum BlockKind {
     Missing,
     /// A model the block gave but that cannot be used (message).
     Bad(String),
+}
+
+/// Validate a block's linear model against its ports: `nc` continuous states, `mi` inputs,
+/// `po` outputs (`u`: the inputs at the operating point, for the message).
+fn check_model(lm: LinearModel, nc: usize, mi: usize, po: usize, u: &[f64]) -> BlockKind {
+    let nd = lm.delays.len();
+    let (n, m, p) = (nc + lm.extra_states.len(), mi + nd, po + nd);
+    let shape = [
+        ("a", lm.a.len(), n * n),
+        ("b", lm.b.len(), n * m),
+        ("c", lm.c.len(), p * n),
+        ("d", lm.d.len(), p * m),
+    ];
+    let mode = lm
+        .mode
+        .as_ref()
+        .map(|m| format!(", mode {m}"))
+        .unwrap_or_default();
+    if let Some((name, got, want)) = shape.iter().find(|(_, got, want)| got != want) {
+        let detail = if n > nc || nd > 0 {
+            format!(
+                ", counting {} states of the block's own model and {nd} internal delays",
+                n - nc
+            )
+        } else {
+            String::new()
+        };
+        return BlockKind::Bad(format!(
+            "matrix `{name}` has {got} entries, expected {want} ({n} states, {m} inputs, {p} outputs{detail})"
+        ));
+    }
+    if [&lm.a, &lm.b, &lm.c, &lm.d]
+        .iter()
+        .any(|v| v.iter().any(|e| !e.is_finite()))
+        || lm.extra_states.iter().any(|x| !x.value.is_finite())
+    {
+        return BlockKind::Bad(format!(
+            "non-finite entries (inputs at the operating point: {u:?}){mode}"
+        ));
+    }
+    if let Some(d) = lm
+        .delays
+        .iter()
+        .find(|d| !(d.delay.is_finite() && d.delay >= 0.0))
+    {
+        return BlockKind::Bad(format!(
+            "internal delay `{}` -> `{}` is {} s: it must be finite and >= 0{mode}",
+            d.input, d.output, d.delay
+        ));
+    }
+    BlockKind::Linear(BlockLinear {
+        n,
+        nc,
+        m,
+        mi,
+        p,
+        po,
+        a: lm.a,
+        b: lm.b,
+        c: lm.c,
+        d: lm.d,
+        mode: lm.mode,
+        extra: lm.extra_states,
+        delays: lm.delays,
+        internal: 0,
+    })
 }
 
 /// A block's mode at the operating point, as reported by its linear model.
@@ -347,16 +485,7 @@ impl Linearization {
                 blocks.push(if delay > 0.0 {
                     BlockKind::Delay { delay }
                 } else {
-                    BlockKind::Linear(BlockLinear {
-                        n: 0,
-                        m: 1,
-                        p: 1,
-                        a: vec![],
-                        b: vec![],
-                        c: vec![],
-                        d: vec![1.0],
-                        mode: None,
-                    })
+                    BlockKind::Linear(BlockLinear::gain(1, 1, vec![1.0]))
                 });
                 continue;
             }
@@ -369,50 +498,40 @@ impl Linearization {
             let (s0, s1) = (model.state_offset[b], model.state_offset[b + 1]);
             let kind = match model.blocks[b].linear_model(op.t, &op.x[s0..s1], &u) {
                 None => BlockKind::Missing,
-                Some(lm) => {
-                    let (n, m, p) = (ports.states, ports.inputs.len(), ports.outputs.len());
-                    let shape = [
-                        ("a", lm.a.len(), n * n),
-                        ("b", lm.b.len(), n * m),
-                        ("c", lm.c.len(), p * n),
-                        ("d", lm.d.len(), p * m),
-                    ];
-                    if let Some((name, got, want)) = shape.iter().find(|(_, got, want)| got != want)
-                    {
-                        BlockKind::Bad(format!(
-                            "matrix `{name}` has {got} entries, expected {want} ({n} states, {m} inputs, {p} outputs)"
-                        ))
-                    } else if [&lm.a, &lm.b, &lm.c, &lm.d]
-                        .iter()
-                        .any(|v| v.iter().any(|e| !e.is_finite()))
-                    {
-                        BlockKind::Bad(format!(
-                            "non-finite entries (inputs at the operating point: {u:?}){}",
-                            lm.mode
-                                .as_ref()
-                                .map(|m| format!(", mode {m}"))
-                                .unwrap_or_default()
-                        ))
-                    } else {
-                        BlockKind::Linear(BlockLinear {
-                            n,
-                            m,
-                            p,
-                            a: lm.a,
-                            b: lm.b,
-                            c: lm.c,
-                            d: lm.d,
-                            mode: lm.mode,
-                        })
-                    }
-                }
+                Some(lm) => check_model(
+                    lm,
+                    ports.states,
+                    ports.inputs.len(),
+                    ports.outputs.len(),
+                    &u,
+                ),
             };
             blocks.push(kind);
         }
-        let owner = model.signal_owner.iter().map(|&(b, _)| b).collect();
-        let display = (0..model.num_signals())
+        // The internal delays' signals follow the diagram's.
+        let mut owner: Vec<usize> = model.signal_owner.iter().map(|&(b, _)| b).collect();
+        let mut display: Vec<String> = (0..model.num_signals())
             .map(|s| model.signal_name(s))
             .collect();
+        for (b, kind) in blocks.iter_mut().enumerate() {
+            let BlockKind::Linear(lin) = kind else {
+                continue;
+            };
+            if lin.delays.is_empty() {
+                continue;
+            }
+            lin.internal = owner.len();
+            let path = &model.info[b].path;
+            for name in lin
+                .delays
+                .iter()
+                .map(|d| &d.input)
+                .chain(lin.delays.iter().map(|d| &d.output))
+            {
+                owner.push(b);
+                display.push(format!("{path}:{name}"));
+            }
+        }
         let sources = (0..nb)
             .filter(|&b| {
                 model.info[b].ports.inputs.is_empty()
@@ -581,6 +700,8 @@ impl Linearization {
         let mut state_values = Vec::new();
         let mut modes = Vec::new();
         let mut delays = Vec::new();
+        // Zero internal delays: (z, v), z = v.
+        let mut internal_wires: Vec<(usize, usize)> = Vec::new();
         for b in 0..nb {
             if !relevant[b] {
                 continue;
@@ -610,13 +731,32 @@ impl Linearization {
                 }),
                 BlockKind::Linear(lin) => {
                     state_base[b] = states.len();
-                    for k in 0..lin.n {
+                    for k in 0..lin.nc {
                         states.push(if lin.n == 1 {
                             self.paths[b].clone()
                         } else {
                             format!("{}[{k}]", self.paths[b])
                         });
                         state_values.push(self.x[self.state_offset[b] + k]);
+                    }
+                    for x in &lin.extra {
+                        states.push(format!("{}[{}]", self.paths[b], x.name));
+                        state_values.push(x.value);
+                    }
+                    let nd = lin.delays.len();
+                    for (j, dl) in lin.delays.iter().enumerate() {
+                        let (v, z) = (lin.internal + j, lin.internal + nd + j);
+                        if dl.delay > 0.0 {
+                            delays.push(DelayTerm {
+                                block: self.paths[b].clone(),
+                                delay: dl.delay,
+                                input: v,
+                                output: z,
+                                opened_input: None,
+                            });
+                        } else {
+                            internal_wires.push((z, v));
+                        }
                     }
                     if let Some(mode) = &lin.mode {
                         modes.push(BlockMode {
@@ -640,6 +780,9 @@ impl Linearization {
         for &(s, j) in &additive {
             bw[(s, j)] += 1.0;
         }
+        for &(z, v) in &internal_wires {
+            k[(z, v)] -= 1.0;
+        }
         for b in 0..nb {
             let BlockKind::Linear(lin) = &self.blocks[b] else {
                 continue;
@@ -654,11 +797,12 @@ impl Linearization {
                 for j in 0..lin.n {
                     ax[(x0 + i, x0 + j)] += lin.a[i * lin.n + j];
                 }
-                for (q, &s) in ins.iter().enumerate() {
+                for q in 0..lin.m {
                     let v = lin.b[i * lin.m + q];
                     if v == 0.0 {
                         continue;
                     }
+                    let s = lin.input_signal(ins, q);
                     match opened[s] {
                         Some(j) => be[(x0 + i, j)] += v,
                         None => bs[(x0 + i, s)] += v,
@@ -666,17 +810,19 @@ impl Linearization {
                 }
             }
             for r in 0..lin.p {
+                let row = lin.output_signal(o0, r);
                 for j in 0..lin.n {
-                    cx[(o0 + r, x0 + j)] += lin.c[r * lin.n + j];
+                    cx[(row, x0 + j)] += lin.c[r * lin.n + j];
                 }
-                for (q, &s) in ins.iter().enumerate() {
+                for q in 0..lin.m {
                     let v = lin.d[r * lin.m + q];
                     if v == 0.0 {
                         continue;
                     }
+                    let s = lin.input_signal(ins, q);
                     match opened[s] {
-                        Some(j) => bw[(o0 + r, j)] += v,
-                        None => k[(o0 + r, s)] -= v,
+                        Some(j) => bw[(row, j)] += v,
+                        None => k[(row, s)] -= v,
                     }
                 }
             }
@@ -968,7 +1114,8 @@ impl StateSpace {
     }
 
     /// A delay-free model: every delay replaced by its `[order/order]` Padé approximant and the
-    /// loop through the delays closed. The Padé states are appended, named `pade:<block>[k]`.
+    /// loop through the delays closed. The Padé states are appended, named
+    /// `pade:<delay output>[k]` (for a delay block, its output is named as the block).
     pub fn pade(&self, order: usize) -> Result<StateSpace> {
         if order == 0 || order > MAX_PADE_ORDER {
             return Err(LinearError::Invalid {
@@ -1041,7 +1188,7 @@ impl StateSpace {
         let mut state_values = self.state_values.clone();
         for dl in &self.delays {
             for k in 0..order {
-                states.push(format!("pade:{}[{k}]", dl.block));
+                states.push(format!("pade:{}[{k}]", dl.output));
                 state_values.push(0.0);
             }
         }
