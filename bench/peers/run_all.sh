@@ -1,7 +1,8 @@
 #!/bin/sh
 # Peer comparison of the Fig. 3 loop: installs the peers, runs every tool at several tolerances
 # and solvers, and writes results/<tool>_<tol>.csv, results/timings.jsonl, results/summary.csv,
-# results/summary.md and results/work_precision.svg.
+# results/summary.md and results/work_precision.svg; then blocksim's scaling (scaling.sh,
+# results/scaling.md).
 # Usage: sh bench/peers/run_all.sh [RUNS]   (from anywhere; RUNS = timed repetitions, default 5)
 # Needs: python3 with venv, network for pip and apt (Scilab 6.1.1 from Debian), a Rust toolchain.
 set -e
@@ -50,3 +51,4 @@ for r in 1e-6 1e-9; do a=$(atol $r)
   rec "Xcos LSodar" $r results/xcos_lsodar_$r.csv env RTOL=$r ATOL=$a OUT=results/xcos_lsodar_$r.csv SOLVER=0 timeout 600 scilab-cli -nwni -quit -f xcos_fig03.sce
 done
 $PY summarize.py
+sh scaling.sh "$RUNS"
