@@ -1,6 +1,6 @@
 //! Recording: rows go to a [`Recorder`] as the run produces them, so memory stays flat however
-//! long the run is. [`CsvRecorder`] streams CSV (header `t,<signal>...`, every number in Rust's
-//! shortest round-trip form, so no precision is lost); [`MemoryRecorder`] keeps columns for
+//! long the run is. [`CsvRecorder`] streams CSV (header `t,<signal>...`, every number in its
+//! shortest round-trip form (Ryu), so no precision is lost); [`MemoryRecorder`] keeps columns for
 //! tests, sweeps and plots.
 
 use std::io::{self, Write};
@@ -49,12 +49,15 @@ impl<W: Write> Recorder for CsvRecorder<W> {
     }
 
     fn row(&mut self, t: f64, values: &[f64]) -> io::Result<()> {
-        use std::fmt::Write as _;
+        // Ryu: the shortest string that parses back to the same f64, as `{:?}` gives, at about
+        // half the cost (formatting was a sixth of a Fig. 3 run with a row every 0.01 s).
+        let mut number = ryu::Buffer::new();
         self.line.clear();
-        let _ = write!(self.line, "{t:?}");
+        self.line.push_str(number.format(t));
         for v in values {
             // `+ 0.0` turns -0 into 0; every other value is unchanged.
-            let _ = write!(self.line, ",{:?}", v + 0.0);
+            self.line.push(',');
+            self.line.push_str(number.format(v + 0.0));
         }
         self.line.push('\n');
         self.out.write_all(self.line.as_bytes())
@@ -127,5 +130,42 @@ impl Recorder for NullRecorder {
     }
     fn row(&mut self, _t: f64, _values: &[f64]) -> io::Result<()> {
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn csv_row(t: f64, values: &[f64]) -> String {
+        let mut rec = CsvRecorder::new(Vec::new());
+        rec.row(t, values).unwrap();
+        String::from_utf8(rec.into_inner()).unwrap()
+    }
+
+    #[test]
+    fn rows_are_short_and_exact() {
+        assert_eq!(
+            csv_row(0.0, &[1.0, -0.0, 0.1, 1e-7]),
+            "0.0,1.0,0.0,0.1,1e-7\n"
+        );
+        assert_eq!(
+            csv_row(30.0, &[-2.5e300, 1.0 / 3.0]),
+            "30.0,-2.5e300,0.3333333333333333\n"
+        );
+        // Every finite f64 parses back to itself (xorshift over the bit patterns).
+        let mut bits: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..100_000 {
+            bits ^= bits << 13;
+            bits ^= bits >> 7;
+            bits ^= bits << 17;
+            let v = f64::from_bits(bits);
+            if !v.is_finite() || v == 0.0 {
+                continue;
+            }
+            let line = csv_row(0.0, &[v]);
+            let back: f64 = line.trim_end()[4..].parse().unwrap();
+            assert_eq!(back.to_bits(), v.to_bits(), "{v:e} -> {line}");
+        }
     }
 }
