@@ -1,18 +1,34 @@
 //! The two TOM1A blocks: `tom1a_model` (the physics model, offline, no protocol) and `tom1a`
 //! (the rig behind a backend: the virtual one over the real protocol path, a serial port, or
 //! TCP), and their registration.
+//!
+//! # Linear analysis
+//!
+//! Both blocks are sampled (inputs held between hits, readings sampled), but what they stand
+//! for is a continuous plant: their linear model is that of the physics of `model.rs`
+//! ([`ModelParams::jacobian`]) at the model's state, with the dead time as an internal delay
+//! of the block ([`InternalDelay`]) and the clamping of the commands as the slope of the mode it
+//! is in. The sample-and-hold is linearized as a unit gain (as Simulink linearizes a
+//! zero-order hold into a continuous model): it adds about half a sample period of effective
+//! lag that the linear model does not show. For `tom1a` the model is the one the block is
+//! configured with (the `sim` backend's rig), whatever its backend: the hardware cannot be
+//! asked for its linearization. An analysis puts the block [`Block::offline`] first, so a run to
+//! the operating point (`--at T`) serves that model in-process and never opens the serial port
+//! or the TCP connection, nor writes the run log; the mode says which backend was not opened.
 
 use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use blocksim_engine::block::{Block, BlockError, Ports, SampleTime};
+use blocksim_engine::block::{
+    Block, BlockError, InternalDelay, LinearModel, ModelState, Ports, SampleTime,
+};
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
 use blocksim_engine::spec::Value;
 
 use crate::error::HwError;
-use crate::model::{ModelParams, Tom1aModel};
+use crate::model::{ModelParams, PhysicsState, Tom1aModel, STATE_NAMES};
 use crate::protocol::{self, Protocol, Template};
 use crate::rig::{spawn_sim, RigHandle, RigOptions, RigStatus, SimRig};
 use crate::signals::stop_requested;
@@ -35,6 +51,83 @@ fn check_inputs(t: f64, u: &[f64]) -> Result<[f64; 3], String> {
         v[i] = x;
     }
     Ok(v)
+}
+
+/// The slope of `clamp(clamp(v, lo, hi), 0, 100)` (the block's limits, then the model's
+/// drivers) at `v`, and the name of its mode. The limits themselves count as inside, as for the
+/// saturation block. A non-finite input has slope NaN: the analysis then reports it.
+fn clamp_mode(v: f64, (lo, hi): (f64, f64)) -> (f64, &'static str) {
+    if !v.is_finite() {
+        return (f64::NAN, "not finite");
+    }
+    let c = v.clamp(lo, hi);
+    if v > hi || c > 100.0 {
+        (0.0, "at upper limit")
+    } else if v < lo || c < 0.0 {
+        (0.0, "at lower limit")
+    } else {
+        (1.0, "linear")
+    }
+}
+
+/// The linear model of a TOM1A block (the module doc, "Linear analysis"): the physics `p`
+/// linearized at `x`, the commands `u` clamped to `limits` and then to `[0, 100]`. Extra
+/// states `theta1, theta2, fan_rpm, light`; internal delay `bulb_applied -> bulb_delayed`.
+/// `source` opens the mode text (which model, at which state).
+pub fn physics_linear_model(
+    p: &ModelParams,
+    x: &PhysicsState,
+    u: &[f64],
+    limits: (f64, f64),
+    source: &str,
+) -> LinearModel {
+    let jac = p.jacobian(x);
+    let mut g = [0.0; 3];
+    let mut modes = Vec::with_capacity(4);
+    for (i, name) in INPUTS.iter().enumerate() {
+        let (slope, mode) = clamp_mode(u.get(i).copied().unwrap_or(0.0), limits);
+        g[i] = slope;
+        modes.push(format!("{name} {mode}"));
+    }
+    if jac.c[1][3] == 0.0 {
+        modes.push("light reading clamped".into());
+    }
+    // n = 4 states; m = 4 inputs [bulb, fan, led, z]; p = 4 outputs [temperature, light,
+    // fan_speed, v], with v the applied bulb and z = v delayed.
+    let (n, m, p_out) = (4, 4, 4);
+    let mut b = vec![0.0; n * m];
+    for i in 0..n {
+        for j in 0..3 {
+            b[i * m + j] = jac.b[i][j] * g[j];
+        }
+        b[i * m + 3] = jac.b_delayed[i];
+    }
+    let mut c = vec![0.0; p_out * n];
+    for (r, row) in jac.c.iter().enumerate() {
+        c[r * n..(r + 1) * n].copy_from_slice(row);
+    }
+    let mut d = vec![0.0; p_out * m];
+    d[3 * m] = g[0];
+    LinearModel {
+        a: jac.a.iter().flatten().copied().collect(),
+        b,
+        c,
+        d,
+        mode: Some(format!("{source}; {}", modes.join(", "))),
+        extra_states: STATE_NAMES
+            .iter()
+            .zip([x.theta1, x.theta2, x.rpm, x.light])
+            .map(|(name, value)| ModelState {
+                name: name.to_string(),
+                value,
+            })
+            .collect(),
+        delays: vec![InternalDelay {
+            delay: jac.dead_time,
+            input: "bulb_applied".into(),
+            output: "bulb_delayed".into(),
+        }],
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -88,6 +181,17 @@ impl Block for Tom1aModelBlock {
             period: self.sample_time,
             offset: 0.0,
         })
+    }
+
+    /// The physics at the model's state at the last sample hit (module doc).
+    fn linear_model(&self, _t: f64, _x: &[f64], u: &[f64]) -> Option<LinearModel> {
+        Some(physics_linear_model(
+            self.model.params(),
+            &self.model.physics_state(),
+            u,
+            (0.0, 100.0),
+            "physics model",
+        ))
     }
 
     fn update_discrete(&mut self, t: f64, _x: &[f64], u: &[f64]) -> Result<(), BlockError> {
@@ -178,6 +282,11 @@ pub struct Tom1aBlock {
     unanswered_hellos: u32,
     finished: bool,
     safe_sent: bool,
+    /// Set by [`Block::offline`]: serve the configured model in-process, whatever the backend.
+    offline: bool,
+    /// The virtual rig's physics state when the run ended (its rig is gone after `finish`),
+    /// for the linearization at the end of a run to an operating point.
+    sim_state_at_end: Option<PhysicsState>,
 }
 
 impl Tom1aBlock {
@@ -220,7 +329,14 @@ impl Tom1aBlock {
             unanswered_hellos: 0,
             finished: false,
             safe_sent: false,
+            offline: false,
+            sim_state_at_end: None,
         })
+    }
+
+    /// Is the block offline ([`Block::offline`]): its model in-process instead of its backend?
+    pub fn is_offline(&self) -> bool {
+        self.offline
     }
 
     /// Samples that had at least one command clamped to the limits.
@@ -276,7 +392,7 @@ impl Tom1aBlock {
     }
 
     fn connect(&mut self, t: f64) -> Result<(), HwError> {
-        if let Some(path) = &self.cfg.log {
+        if let Some(path) = self.cfg.log.as_ref().filter(|_| !self.offline) {
             let mut f = File::create(path)
                 .map_err(|e| HwError::io(format!("creating the run log {}", path.display()), e))?;
             f.write_all(b"t,wall,bulb,fan,led,temperature,light,fan_speed,latency_ms,jitter_ms\n")
@@ -284,7 +400,12 @@ impl Tom1aBlock {
             self.log = Some(f);
         }
         let max_line = self.cfg.protocol.max_line;
-        let mut link = match &self.cfg.backend {
+        let backend = if self.offline {
+            &Backend::Sim
+        } else {
+            &self.cfg.backend
+        };
+        let mut link = match backend {
             Backend::Sim => {
                 let sim = spawn_sim(self.cfg.sim.clone())?;
                 sim.clock.set(t);
@@ -339,8 +460,7 @@ impl Tom1aBlock {
             }
         }
         let who = format!(
-            "# connected to {} ({})\n",
-            self.cfg.backend,
+            "# connected to {backend} ({})\n",
             self.identity.as_deref().unwrap_or("no hello")
         );
         self.link = Some(link);
@@ -468,6 +588,42 @@ impl Block for Tom1aBlock {
         })
     }
 
+    /// The physics of the configured model at the rig's state (module doc): the virtual rig's
+    /// state when it runs (the `sim` backend, or offline) or when its run ended, the model at
+    /// rest before the first sample, and, after samples from real hardware, the model at the
+    /// state its last readings imply.
+    fn linear_model(&self, _t: f64, _x: &[f64], u: &[f64]) -> Option<LinearModel> {
+        let p = &self.cfg.sim.model;
+        let source = match (&self.cfg.backend, self.offline) {
+            (Backend::Sim, _) => "physics model of the virtual rig (sim backend)".to_string(),
+            (other, true) => {
+                format!("physics model of the virtual rig; the {other} backend is not opened")
+            }
+            (other, false) => format!("physics model of the virtual rig, standing in for {other}"),
+        };
+        let (state, source) = match (&self.link, self.sim_state_at_end) {
+            (Some(Link::Sim(s)), _) => {
+                let core = s.core.lock().unwrap_or_else(|e| e.into_inner());
+                (core.model().physics_state(), source)
+            }
+            (None, Some(state)) => (state, source),
+            _ if self.samples > 0 => {
+                let [temperature, light, rpm] = self.out;
+                (
+                    p.state_at(temperature - p.ambient, rpm.max(0.0), light),
+                    format!("{source}, at the state its last readings imply"),
+                )
+            }
+            _ => (p.rest_state(), source),
+        };
+        Some(physics_linear_model(p, &state, u, self.cfg.limits, &source))
+    }
+
+    /// Serve the configured model in-process from now on: no port, no connection, no run log.
+    fn offline(&mut self) {
+        self.offline = true;
+    }
+
     /// Sends the safe state (bulb 0, LED 0, fan `safe_fan`) and waits for the reply. An error
     /// means the rig may not be safe: its firmware watchdog is the last line of defence.
     fn finish(&mut self) -> Result<(), BlockError> {
@@ -484,6 +640,10 @@ impl Block for Tom1aBlock {
         }
         if self.link.is_none() {
             return Ok(());
+        }
+        if let Some(Link::Sim(s)) = &self.link {
+            let core = s.core.lock().unwrap_or_else(|e| e.into_inner());
+            self.sim_state_at_end = Some(core.model().physics_state());
         }
         let line = self
             .cfg
@@ -816,4 +976,46 @@ pub const TOM1A: BlockType = BlockType {
 pub fn register(registry: &mut Registry) {
     registry.register(TOM1A_MODEL);
     registry.register(TOM1A);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clamp_modes_count_the_limits_as_inside() {
+        let l = (0.0, 80.0);
+        assert_eq!(clamp_mode(80.0, l), (1.0, "linear"));
+        assert_eq!(clamp_mode(0.0, l), (1.0, "linear"));
+        assert_eq!(clamp_mode(80.5, l), (0.0, "at upper limit"));
+        assert_eq!(clamp_mode(-1.0, l), (0.0, "at lower limit"));
+        // Wide limits: the model's own [0, 100] clamps.
+        assert_eq!(clamp_mode(120.0, (-50.0, 150.0)), (0.0, "at upper limit"));
+        assert_eq!(clamp_mode(-10.0, (-50.0, 150.0)), (0.0, "at lower limit"));
+        let (slope, mode) = clamp_mode(f64::NAN, l);
+        assert!(slope.is_nan() && mode == "not finite");
+    }
+
+    #[test]
+    fn offline_block_opens_nothing_and_reports_its_model() {
+        let mut b = Tom1aBlock::new(Tom1aConfig {
+            backend: Backend::parse("serial:/dev/blocksim-no-such-port").unwrap(),
+            ..Tom1aConfig::default()
+        })
+        .unwrap();
+        b.offline();
+        assert!(b.is_offline());
+        // A sample hit serves the virtual rig in-process instead of opening the port.
+        b.update_discrete(0.0, &[], &[50.0, 5.0, 0.0]).unwrap();
+        assert!(b.sim_status().is_some());
+        let lm = b.linear_model(0.0, &[], &[50.0, 5.0, 0.0]).unwrap();
+        let mode = lm.mode.unwrap();
+        assert!(
+            mode.contains("the serial:/dev/blocksim-no-such-port@115200 backend is not opened"),
+            "{mode}"
+        );
+        b.finish().unwrap();
+        // After the run the rig is gone; its last state stays for the linearization.
+        assert!(b.linear_model(0.0, &[], &[50.0, 5.0, 0.0]).is_some());
+    }
 }

@@ -38,6 +38,28 @@
 //! seeded generator ([`crate::rng::Rng`]): the same seed and the same calls give the same
 //! numbers everywhere.
 //!
+//! # Linearization
+//!
+//! [`ModelParams::jacobian`] linearizes these equations at a state ([`PhysicsState`]), in the
+//! internal-delay form: the bulb's dead time stays an exact delay between the applied bulb
+//! and `u_d`. With `x = [θ1, θ2, n, L]`, `a* = a(n*)`, `θ1*` at the operating point:
+//!
+//! ```text
+//! δθ1' = Ks·δu_d − a*·δθ1 − (a_fan/n_max)·θ1*·δn
+//! δθ2' = (Kc·δu_d − δθ2)/Tc
+//! δn'  = ((n_max/100)·δfan − δn)/T_fan
+//! δL'  = (kb·δbulb + kl·δled − δL)/T_L
+//! δT = δθ1 + δθ2,   δlight = δL (0 while the reading is clamped at 0 or 100 %),   δrpm = δn
+//! δu_d(t) = δbulb(t − Td)
+//! ```
+//!
+//! so that from the bulb `T(s)/bulb(s) = e^(-Td s)·(Ks/(s + a*) + Kc/(Tc s + 1))` and from the
+//! fan `T(s)/fan(s) = −(a_fan·θ1*/100)/((T_fan s + 1)(s + a*))` (zero for a cold rig:
+//! the fan cools only what is warm). Noise and quantization have no slope (they are not
+//! linearized), nor have the internal step `h` or the ring buffer that realizes `Td` as
+//! `round(Td/h)` steps (exactly `Td` for the defaults); the clamping of the inputs is the
+//! caller's (the blocks know their limits).
+//!
 //! # Integration
 //!
 //! A fixed internal step `h` (default 1 ms). Each mode is first order with inputs held over
@@ -196,7 +218,97 @@ impl ModelParams {
     pub fn loss_rate(&self, rpm: f64) -> f64 {
         self.a0 + self.a_fan * (rpm / self.fan_max_rpm).max(0.0)
     }
+
+    /// The state a model starts in: at rest (fan stopped, light at ambient) at its initial
+    /// temperature, both thermal modes in their steady-state ratio with the fan stopped.
+    pub fn rest_state(&self) -> PhysicsState {
+        let rise = self.initial_temperature.map_or(0.0, |t0| t0 - self.ambient);
+        self.state_at(rise, 0.0, self.light_ambient)
+    }
+
+    /// A state with this temperature rise above ambient, split between the thermal modes in
+    /// their steady-state ratio at fan speed `rpm` (an estimate from a temperature reading).
+    pub fn state_at(&self, rise: f64, rpm: f64, light: f64) -> PhysicsState {
+        let fast = self.ks / self.loss_rate(rpm);
+        let total = fast + self.slow_gain;
+        PhysicsState {
+            theta1: rise * fast / total,
+            theta2: rise * self.slow_gain / total,
+            rpm,
+            light,
+        }
+    }
+
+    /// The physics linearized at `x` (module doc, "Linearization"). The fan speed never goes
+    /// below 0 (its inputs are clamped), so `a(n)` has slope `a_fan/n_max` there.
+    pub fn jacobian(&self, x: &PhysicsState) -> Jacobian {
+        let a_star = self.loss_rate(x.rpm);
+        let dadn = self.a_fan / self.fan_max_rpm;
+        let light_slope = if (0.0..=100.0).contains(&x.light) {
+            1.0
+        } else {
+            0.0
+        };
+        Jacobian {
+            a: [
+                [-a_star, 0.0, -dadn * x.theta1, 0.0],
+                [0.0, -1.0 / self.slow_tau, 0.0, 0.0],
+                [0.0, 0.0, -1.0 / self.fan_tau, 0.0],
+                [0.0, 0.0, 0.0, -1.0 / self.light_tau],
+            ],
+            b: [
+                [0.0; 3],
+                [0.0; 3],
+                [0.0, self.fan_max_rpm / (100.0 * self.fan_tau), 0.0],
+                [
+                    self.light_bulb / self.light_tau,
+                    0.0,
+                    self.light_led / self.light_tau,
+                ],
+            ],
+            b_delayed: [self.ks, self.slow_gain / self.slow_tau, 0.0, 0.0],
+            c: [
+                [1.0, 1.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, light_slope],
+                [0.0, 0.0, 1.0, 0.0],
+            ],
+            dead_time: self.dead_time,
+        }
+    }
 }
+
+/// The continuous state of the physics, as the linearization needs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicsState {
+    /// Fast thermal mode `θ1`, °C above ambient.
+    pub theta1: f64,
+    /// Slow thermal mode `θ2`, °C above ambient.
+    pub theta2: f64,
+    /// Fan speed `n`, rpm.
+    pub rpm: f64,
+    /// Light `L`, % of full scale.
+    pub light: f64,
+}
+
+/// The physics linearized at a [`PhysicsState`] (module doc, "Linearization"): states
+/// `x = [θ1, θ2, n, L]`, applied inputs `[bulb, fan, led]` (after clamping), the delayed bulb
+/// `u_d(t) = bulb(t − dead_time)`, readings `[temperature, light, fan_speed]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Jacobian {
+    /// `∂x'/∂x`.
+    pub a: [[f64; 4]; 4],
+    /// `∂x'/∂[bulb, fan, led]` (the undelayed paths: fan speed and light).
+    pub b: [[f64; 3]; 4],
+    /// `∂x'/∂u_d`.
+    pub b_delayed: [f64; 4],
+    /// `∂[temperature, light, fan_speed]/∂x`.
+    pub c: [[f64; 4]; 3],
+    /// The dead time between the bulb and `u_d`, s.
+    pub dead_time: f64,
+}
+
+/// Names of the states of [`Jacobian`], in order.
+pub const STATE_NAMES: [&str; 4] = ["theta1", "theta2", "fan_rpm", "light"];
 
 /// One set of sensor readings.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -253,11 +365,12 @@ impl Tom1aModel {
         p.validate()?;
         let n_delay = (p.dead_time / p.step).round() as usize;
         let h = p.step;
+        let rest = p.rest_state();
         let mut m = Tom1aModel {
-            theta1: 0.0,
-            theta2: 0.0,
-            rpm: 0.0,
-            light: p.light_ambient,
+            theta1: rest.theta1,
+            theta2: rest.theta2,
+            rpm: rest.rpm,
+            light: rest.light,
             bulb: 0.0,
             fan: 0.0,
             led: 0.0,
@@ -272,13 +385,6 @@ impl Tom1aModel {
             readings: Readings::default(),
             p,
         };
-        if let Some(t0) = m.p.initial_temperature {
-            let rise = t0 - m.p.ambient;
-            let fast = m.p.ks / m.p.loss_rate(0.0);
-            let total = fast + m.p.slow_gain;
-            m.theta1 = rise * fast / total;
-            m.theta2 = rise * m.p.slow_gain / total;
-        }
         m.measure();
         Ok(m)
     }
@@ -344,6 +450,16 @@ impl Tom1aModel {
     /// The true light intensity, %.
     pub fn true_light(&self) -> f64 {
         self.light
+    }
+
+    /// The continuous state now (for [`ModelParams::jacobian`]).
+    pub fn physics_state(&self) -> PhysicsState {
+        PhysicsState {
+            theta1: self.theta1,
+            theta2: self.theta2,
+            rpm: self.rpm,
+            light: self.light,
+        }
     }
 
     /// The readings taken at the end of the last `advance` (or at construction).
