@@ -27,13 +27,15 @@ rec() { # tool tol csv cmd...
   echo "{\"tool\":\"$tool\",\"tol\":\"$tol\",\"csv\":\"$csv\",\"t\":$j}" >> results/timings.jsonl; echo "$tool $tol $j"
 }
 atol() { python3 -c "print('%g' % ($1*1e-3))"; }
-for r in 1e-3 1e-6 1e-9; do a=$(atol $r)
+# The floor of a whole-process time: fork, exec and /usr/bin/time around a process that does nothing.
+rec "harness floor (/bin/true)" - results/none.csv /bin/true
+for r in 1e-3 1e-4 1e-5 1e-6 1e-7 1e-8 1e-9 1e-10; do a=$(atol $r)
   rec "blocksim dopri5" $r results/blocksim_$r.csv $BS run fig03_peers.yaml --out results/blocksim_$r.csv --rtol $r --atol $a --output-step 0.01 --stats
 done
 for h in 0.01 0.001; do
   rec "blocksim rk4" "h=$h" results/blocksim_rk4_$h.csv $BS run fig03_peers.yaml --solver rk4 --step $h --out results/blocksim_rk4_$h.csv --output-step 0.01 --stats
 done
-for r in 1e-3 1e-6 1e-9; do a=$(atol $r)
+for r in 1e-3 1e-4 1e-6 1e-9; do a=$(atol $r)
   rec "scipy RK45 (solve_ivp default)" $r results/scipy_RK45_$r.csv $PY scipy_fig03.py --method RK45 --rtol $r --atol $a --out results/scipy_RK45_$r.csv
 done
 for r in 1e-6 1e-9; do a=$(atol $r)
