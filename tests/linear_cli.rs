@@ -191,3 +191,67 @@ fn linearize_writes_the_internal_delay_model() {
     );
     assert!(err.contains("linearized in mode `at upper limit`"), "{err}");
 }
+
+/// Issue "Linear analysis", done when: `linearize`, `freq` and `freq --loop` work on every
+/// diagram shipped in diagrams/ and diagrams/study/ (the rig diagrams through the model of
+/// their hardware block), each at its initial operating point. The input and output names come
+/// from the JSON `linearize` writes; the loop is opened at the plant output (`plant.y`, `y`, or
+/// the first `*.y`: Fig. 1's `plant_tf.y`).
+#[test]
+fn every_shipped_diagram_linearizes_and_has_a_frequency_response_and_loop_measures() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<PathBuf> = ["diagrams", "diagrams/study"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap())
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 11, "shipped diagrams: {files:?}");
+    let dir = std::env::temp_dir().join(format!("blocksim-linear-every-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for file in &files {
+        let f = file.display().to_string();
+        let json = dir.join("model.json");
+        let (ok, _, err) = blocksim(&["linearize", &f, "--out", json.to_str().unwrap()]);
+        assert!(ok, "linearize {f}: {err}");
+        let model: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let names = |key: &str| -> Vec<String> {
+            model[key]
+                .as_array()
+                .unwrap_or_else(|| panic!("{f}: no `{key}`"))
+                .iter()
+                .map(|v| {
+                    v.as_str()
+                        .or_else(|| v["name"].as_str())
+                        .unwrap()
+                        .to_string()
+                })
+                .collect()
+        };
+        let (inputs, outputs) = (names("inputs"), names("outputs"));
+        assert!(
+            !inputs.is_empty() && !outputs.is_empty(),
+            "{f}: {inputs:?} -> {outputs:?}"
+        );
+        let plant = outputs
+            .iter()
+            .find(|o| *o == "plant.y" || *o == "y")
+            .or_else(|| outputs.iter().find(|o| o.ends_with(".y")))
+            .unwrap_or_else(|| panic!("{f}: no plant output among {outputs:?}"));
+        let (ok, csv, err) = blocksim(&[
+            "freq", &f, "--from", &inputs[0], "--to", plant, "--omega", "0.1,1",
+        ]);
+        assert!(ok, "freq {f}: {err}");
+        assert_eq!(csv.lines().count(), 3, "{f}: {csv}");
+        let (ok, report, err) =
+            blocksim(&["freq", &f, "--loop", plant, "--omega-range", "1e-3:1e2:400"]);
+        assert!(ok, "freq --loop {f}: {err}");
+        assert!(
+            report.contains("phase margin:") && report.contains("M_s = "),
+            "{f}: {report}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
