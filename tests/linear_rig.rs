@@ -347,21 +347,6 @@ fn ok(args: &[&str], cwd: &Path) -> (String, String) {
     (out, err)
 }
 
-/// The rows of a CSV with a header, as numbers by column name.
-fn csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
-        .collect();
-    (header, rows)
-}
-
 fn column(header: &[String], name: &str) -> usize {
     header
         .iter()
@@ -394,7 +379,7 @@ fn the_dead_time_is_an_exact_lag_through_the_cli() {
         err.contains("block `plant` (tom1a_model) is linearized in mode `physics model;"),
         "{err}"
     );
-    let (h, rows) = csv(&out);
+    let (h, rows) = support::parse_csv(&out);
     let (re, im, ph) = (
         column(&h, "plant.temperature_re"),
         column(&h, "plant.temperature_im"),
@@ -780,7 +765,7 @@ fn loop_values(
         !err.contains("at upper limit") && !err.contains("at lower limit"),
         "{err}"
     );
-    let (h, rows) = csv(&std::fs::read_to_string(out).unwrap());
+    let (h, rows) = support::parse_csv(&std::fs::read_to_string(out).unwrap());
     let (re, im) = (column(&h, "L_re"), column(&h, "L_im"));
     rows.iter().map(|r| (r[0], C::new(r[re], r[im]))).collect()
 }
@@ -934,7 +919,7 @@ fn rig_diagrams_analyse_through_the_cli() {
                 err.contains("block `rig` (tom1a) is linearized in mode `physics model of the virtual rig (sim backend);"),
                 "{name}: {err}"
             );
-            assert_eq!(csv(&out).1.len(), 3);
+            assert_eq!(support::parse_csv(&out).1.len(), 3);
             let (out, err) = run(with_at(&["linearize", p]));
             assert!(err.contains("internal delays"), "{err}");
             let doc: Json = serde_json::from_str(&out).unwrap();

@@ -72,3 +72,26 @@ pub fn max_error(
         .map(|(t, v)| (v - f(*t)).abs())
         .fold(0.0, f64::max)
 }
+
+/// A CSV with a header row, as column names and rows of numbers (what `blocksim run` and
+/// `blocksim freq` write).
+pub fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or_else(|| panic!("an empty CSV"))
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| {
+                    v.parse::<f64>()
+                        .unwrap_or_else(|_| panic!("bad number {v:?} in {l:?}"))
+                })
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
