@@ -147,6 +147,80 @@ pub fn compile_file_with(
 }
 
 /// Compile a loaded diagram.
+/// For each block, the positive delays its output reaches along wires without passing through
+/// another positive delay (sorted). A traversal per block would be quadratic (a chain of n
+/// sums: each reaches all later ones); instead the sets are computed once per strongly
+/// connected component of the wiring with the positive delays' outgoing wires cut, sinks first
+/// (Tarjan's order), each component's set the union of its successors'.
+fn downstream_delays(
+    consumers: &[Vec<usize>],
+    positive_delay: &dyn Fn(usize) -> Option<usize>,
+) -> Vec<Vec<usize>> {
+    let nb = consumers.len();
+    let mut graph: DiGraph<usize, ()> = DiGraph::with_capacity(nb, nb);
+    for b in 0..nb {
+        graph.add_node(b);
+    }
+    for (b, cs) in consumers.iter().enumerate() {
+        if positive_delay(b).is_none() {
+            for &c in cs {
+                graph.add_edge(NodeIndex::new(b), NodeIndex::new(c), ());
+            }
+        }
+    }
+    let sccs = petgraph::algo::tarjan_scc(&graph);
+    let mut scc_of = vec![0; nb];
+    for (k, scc) in sccs.iter().enumerate() {
+        for n in scc {
+            scc_of[n.index()] = k;
+        }
+    }
+    // What a wire into block c brings: c's own delay, or everything c's component reaches.
+    fn reached_through(
+        c: usize,
+        positive_delay: &dyn Fn(usize) -> Option<usize>,
+        scc_of: &[usize],
+        reach: &[Vec<usize>],
+        into: &mut Vec<usize>,
+    ) {
+        match positive_delay(c) {
+            Some(d) => into.push(d),
+            None => into.extend_from_slice(&reach[scc_of[c]]),
+        }
+    }
+    let mut reach: Vec<Vec<usize>> = vec![Vec::new(); sccs.len()];
+    for (k, scc) in sccs.iter().enumerate() {
+        let mut set = Vec::new();
+        for n in scc {
+            for &c in &consumers[n.index()] {
+                // Successor components come earlier in Tarjan's order and are done; a consumer
+                // in this same component adds only its own delay (none: delays are sinks here).
+                if scc_of[c] != k || positive_delay(c).is_some() {
+                    reached_through(c, positive_delay, &scc_of, &reach, &mut set);
+                }
+            }
+        }
+        set.sort_unstable();
+        set.dedup();
+        reach[k] = set;
+    }
+    (0..nb)
+        .map(|b| {
+            if positive_delay(b).is_none() {
+                return reach[scc_of[b]].clone();
+            }
+            // A delay's own output: what its consumers reach.
+            let mut set = Vec::new();
+            for &c in &consumers[b] {
+                reached_through(c, positive_delay, &scc_of, &reach, &mut set);
+            }
+            set.sort_unstable();
+            set.dedup();
+            set
+        })
+        .collect()
+}
+
 pub fn compile(diagram: Diagram) -> Result<Model> {
     let options = SimOptions::from_spec(
         &diagram.simulation,
@@ -319,27 +393,9 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
             }
         }
     }
-    let downstream_delays = (0..nb)
-        .map(|start| {
-            let mut seen = vec![false; nb];
-            let mut stack = consumers[start].clone();
-            let mut found = Vec::new();
-            while let Some(b) = stack.pop() {
-                if std::mem::replace(&mut seen[b], true) {
-                    continue;
-                }
-                if let Some(d) = delay_of[b] {
-                    if delays[d].delay > 0.0 {
-                        found.push(d);
-                        continue;
-                    }
-                }
-                stack.extend(consumers[b].iter().copied());
-            }
-            found.sort_unstable();
-            found
-        })
-        .collect();
+    let downstream_delays = downstream_delays(&consumers, &|b| {
+        delay_of[b].filter(|&d| delays[d].delay > 0.0)
+    });
 
     let stateful = order
         .iter()
@@ -433,4 +489,74 @@ fn find_cycle(graph: &DiGraph<usize, ()>, scc: &[NodeIndex]) -> Vec<NodeIndex> {
         }
     }
     scc.to_vec()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::downstream_delays;
+
+    /// The definition: a traversal from each block's consumers that stops at positive delays.
+    fn by_traversal(
+        consumers: &[Vec<usize>],
+        delay: &dyn Fn(usize) -> Option<usize>,
+    ) -> Vec<Vec<usize>> {
+        let nb = consumers.len();
+        (0..nb)
+            .map(|start| {
+                let mut seen = vec![false; nb];
+                let mut stack = consumers[start].clone();
+                let mut found = Vec::new();
+                while let Some(b) = stack.pop() {
+                    if std::mem::replace(&mut seen[b], true) {
+                        continue;
+                    }
+                    if let Some(d) = delay(b) {
+                        found.push(d);
+                        continue;
+                    }
+                    stack.extend(consumers[b].iter().copied());
+                }
+                found.sort_unstable();
+                found.dedup();
+                found
+            })
+            .collect()
+    }
+
+    #[test]
+    fn downstream_delays_match_the_traversal_on_random_wirings() {
+        // Random wirings with loops, self-loops, delays in loops and chains of delays.
+        let mut seed: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut next = |m: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % m as u64) as usize
+        };
+        for case in 0..300 {
+            let nb = 1 + next(40);
+            let is_delay: Vec<bool> = (0..nb).map(|_| next(4) == 0).collect();
+            let index: Vec<usize> = is_delay
+                .iter()
+                .scan(0, |k, &d| {
+                    *k += d as usize;
+                    Some(*k - 1)
+                })
+                .collect();
+            let delay = |b: usize| is_delay[b].then(|| index[b]);
+            let consumers: Vec<Vec<usize>> = (0..nb)
+                .map(|_| {
+                    let mut cs: Vec<usize> = (0..next(4)).map(|_| next(nb)).collect();
+                    cs.sort_unstable();
+                    cs.dedup();
+                    cs
+                })
+                .collect();
+            assert_eq!(
+                downstream_delays(&consumers, &delay),
+                by_traversal(&consumers, &delay),
+                "case {case}: {consumers:?}, delays at {is_delay:?}"
+            );
+        }
+    }
 }
