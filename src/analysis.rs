@@ -408,21 +408,11 @@ fn bode_svg(title: &str, resp: &FreqResponse) -> Result<String, String> {
         let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
         let areas = root.split_evenly((2, 1));
         for ((ylabel, curves), area) in panels.iter().zip(&areas) {
-            let (lo, hi) = curves
-                .iter()
-                .flat_map(|c| positive.iter().map(move |&k| c[k]))
-                .filter(|v| v.is_finite())
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                    (a.min(v), b.max(v))
-                });
-            let (lo, hi) = if !lo.is_finite() {
-                (-1.0, 1.0)
-            } else if hi - lo <= 1e-9 * (1.0 + lo.abs()) {
-                (lo - 1.0, hi + 1.0)
-            } else {
-                let m = 0.06 * (hi - lo);
-                (lo - m, hi + m)
-            };
+            let (lo, hi) = crate::plot::padded_range(
+                curves
+                    .iter()
+                    .flat_map(|c| positive.iter().map(move |&k| c[k])),
+            );
             let mut chart = ChartBuilder::on(area)
                 .margin(12)
                 .x_label_area_size(36)

@@ -167,9 +167,27 @@ pub fn check_signals(
 /// One drawn line: legend, colour, points.
 type Series = (String, RGBColor, Vec<(f64, f64)>);
 
+/// The y range of a panel: the finite values' span with 6 % margins; a flat or empty panel
+/// gets ±1 around its value (or [-1, 1]) so the axis still has ticks.
+pub(crate) fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        (-1.0, 1.0)
+    } else if hi - lo <= 1e-12 * (1.0 + lo.abs()) {
+        (lo - 1.0, hi + 1.0)
+    } else {
+        let m = 0.06 * (hi - lo);
+        (lo - m, hi + m)
+    }
+}
+
 /// Line colours: the Tableau 10 palette (distinct, readable on white, colour-blind friendlier
 /// than pure RGB).
-const PALETTE: [RGBColor; 10] = [
+pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -265,20 +283,7 @@ pub fn render_svg(
                     series.push((legend, PALETTE[series.len() % PALETTE.len()], points));
                 }
             }
-            let (lo, hi) = series
-                .iter()
-                .flat_map(|s| s.2.iter().map(|p| p.1))
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                    (a.min(v), b.max(v))
-                });
-            let (lo, hi) = if !lo.is_finite() {
-                (-1.0, 1.0)
-            } else if hi - lo <= 1e-12 * (1.0 + lo.abs()) {
-                (lo - 1.0, hi + 1.0)
-            } else {
-                let m = 0.06 * (hi - lo);
-                (lo - m, hi + m)
-            };
+            let (lo, hi) = padded_range(series.iter().flat_map(|s| s.2.iter().map(|p| p.1)));
             let mut chart = ChartBuilder::on(area)
                 .caption(panel.title.as_deref().unwrap_or(""), ("sans-serif", 16))
                 .margin(12)

@@ -24,6 +24,7 @@ use plotters::prelude::*;
 
 use blocksim_engine::metrics::{parse_metric, trajectory_length, MetricSpec};
 
+use crate::plot::PALETTE;
 use crate::sweep::{number_text, render_csv, run_jobs, value_text, write_text, Job, Outcome};
 
 /// Arguments of `blocksim study`.
@@ -224,16 +225,6 @@ pub fn robustness(c: &Common) -> Result<(), String> {
 
 /// A controller's trace in a plane: its label and the points `(ξ, IAE)` in the order of `a`.
 type Trace<'a> = (&'a str, Vec<(f64, f64)>);
-
-const PALETTE: [RGBColor; 7] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-];
 
 /// One trace per controller in the (ξ, IAE) plane, ξ on a log axis (the controllers' ξ span
 /// decades); the first point of each trace (a = -0.2) is marked with a larger dot.
