@@ -11,32 +11,15 @@
 //! ωTd ~ 1e3: 3e-9 and 1e-10). The closed forms are evaluated without cancellation
 //! (`(1 + To s)^n - (1 + b1 s + b2 s^2) e^(-Td s)` by its Taylor series at small `|s|`).
 
-use std::path::PathBuf;
-
-use blocksim_engine::compile::compile_file;
 use blocksim_engine::freq::Complex;
-use blocksim_engine::linear::{self, InputPoint, Linearization};
+use blocksim_engine::linear::{InputPoint, Linearization};
 use blocksim_engine::series::niy_coefficients;
 use proptest::prelude::*;
 
+mod common;
+use common::lin;
+
 type C = Complex<f64>;
-
-fn diagram(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("diagrams")
-        .join(name)
-}
-
-fn lin(name: &str, sets: &[(&str, String)]) -> Linearization {
-    let overrides: Vec<(String, String)> = sets
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.clone()))
-        .collect();
-    let mut m = compile_file(&diagram(name), &overrides, &blocksim::registry())
-        .unwrap_or_else(|e| panic!("{e}"));
-    let op = linear::initial_operating_point(&mut m).unwrap();
-    Linearization::new(&m, &op).unwrap()
-}
 
 fn c(v: f64) -> C {
     C::new(v, 0.0)

@@ -3,34 +3,18 @@
 //! through the shipped Fig. 3 file reaches the amplitude and phase the exact frequency
 //! response predicts.
 
-use std::path::PathBuf;
-
-use blocksim_engine::compile::{compile_file, compile_file_with};
+use blocksim_engine::compile::compile_file_with;
 use blocksim_engine::freq::Complex;
-use blocksim_engine::linear::{self, InputPoint, Linearization};
+use blocksim_engine::linear::InputPoint;
 use blocksim_engine::record::MemoryRecorder;
 use blocksim_engine::sim::simulate;
 use blocksim_engine::spec::{BlockSpec, Inputs, Value};
 use proptest::prelude::*;
 
+mod common;
+use common::{diagram, lin};
+
 type C = Complex<f64>;
-
-fn diagram(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("diagrams")
-        .join(name)
-}
-
-fn lin(name: &str, sets: &[(&str, String)]) -> Linearization {
-    let overrides: Vec<(String, String)> = sets
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.clone()))
-        .collect();
-    let mut m = compile_file(&diagram(name), &overrides, &blocksim::registry())
-        .unwrap_or_else(|e| panic!("{e}"));
-    let op = linear::initial_operating_point(&mut m).unwrap();
-    Linearization::new(&m, &op).unwrap()
-}
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 32, .. ProptestConfig::default() })]

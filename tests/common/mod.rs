@@ -115,3 +115,16 @@ pub fn tv0(values: &[f64]) -> f64 {
     let total: f64 = values.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
     total - (values[values.len() - 1] - values[0]).abs()
 }
+
+/// The linearization of a shipped diagram (with parameter overrides) at its initial operating
+/// point.
+pub fn lin(name: &str, sets: &[(&str, String)]) -> blocksim_engine::linear::Linearization {
+    let overrides: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect();
+    let mut m = compile_file(&diagram(name), &overrides, &blocksim::registry())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let op = blocksim_engine::linear::initial_operating_point(&mut m).unwrap();
+    blocksim_engine::linear::Linearization::new(&m, &op).unwrap()
+}
