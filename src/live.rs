@@ -1,7 +1,8 @@
 //! Live runs: `--realtime`, `--speed`, `--rig`, the overrun policy, Ctrl-C, and the virtual
 //! rig as its own process (`blocksim rig serve`).
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
+use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
@@ -22,6 +23,10 @@ pub struct LiveArgs {
     /// Point every `tom1a` block at this rig: sim, serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT.
     #[arg(long, value_name = "BACKEND")]
     pub rig: Option<String>,
+    /// Write the run log of the diagram's `tom1a` block here, whatever its backend (the sim
+    /// backend writes none unless asked); replaces the block's `log:`.
+    #[arg(long, value_name = "FILE")]
+    pub log: Option<PathBuf>,
     /// What a missed real-time deadline does: warn (count and go on) or abort:N (fail after N in a
     /// row).
     #[arg(long, value_name = "warn|abort:N", default_value = "warn")]
@@ -45,17 +50,33 @@ impl LiveArgs {
         if let Some(backend) = &self.rig {
             blocksim_hw::Backend::parse(backend).map_err(|e| format!("--rig {backend}: {e}"))?;
         }
+        let log = match &self.log {
+            None => None,
+            Some(p) => Some(
+                p.to_str()
+                    .ok_or_else(|| format!("--log {}: not valid UTF-8", p.display()))?
+                    .to_string(),
+            ),
+        };
         Ok(RigEdit {
             backend: self.rig.clone(),
             changed: Cell::new(0),
+            log,
+            logged: Cell::new(0),
+            logs: RefCell::new(Vec::new()),
         })
     }
 }
 
-/// Sets the `backend` of every `tom1a` block, in every file of the diagram.
+/// Sets the `backend` (`--rig`) and the run log (`--log`) of every `tom1a` block, in every
+/// file of the diagram, and notes the run logs the blocks will write.
 pub struct RigEdit {
     backend: Option<String>,
     changed: Cell<usize>,
+    log: Option<String>,
+    /// Blocks given `--log`.
+    logged: Cell<usize>,
+    logs: RefCell<Vec<PathBuf>>,
 }
 
 impl RigEdit {
@@ -65,6 +86,26 @@ impl RigEdit {
                 self.changed.set(self.changed.get() + n);
             }
         }
+        if let Some(log) = &self.log {
+            let n = blocksim_hw::cli::set_run_log(spec, log);
+            self.logged.set(self.logged.get() + n);
+        }
+        self.logs
+            .borrow_mut()
+            .extend(blocksim_hw::cli::run_logs(spec));
+    }
+
+    /// After a load: the run logs the diagram will write, to protect from the outputs;
+    /// `--log` on a diagram with other than one `tom1a` block is an error.
+    pub fn take_logs(&self) -> Result<Vec<PathBuf>, String> {
+        if let Some(log) = &self.log {
+            match self.logged.replace(0) {
+                1 => {}
+                0 => return Err(format!("--log {log}: the diagram has no `tom1a` block; nothing writes a run log")),
+                n => return Err(format!("--log {log}: the diagram has {n} `tom1a` blocks and one log cannot take two rigs; give each block its own `log:` (with `sim_log: true` for the sim backend)")),
+            }
+        }
+        Ok(std::mem::take(&mut *self.logs.borrow_mut()))
     }
 
     /// Warn when `--rig` was given to a diagram without a hardware block.

@@ -75,7 +75,8 @@ struct RunArgs {
     /// Override a parameter: NAME=EXPR (repeatable).
     #[arg(long = "set", value_name = "NAME=EXPR")]
     set: Vec<String>,
-    /// Write the CSV here (atomically: a temporary file renamed at the end) instead of stdout.
+    /// Write the CSV here instead of stdout (`-`): a file atomically (a temporary file renamed
+    /// at the end; through a symlink, its target), a device or FIFO directly.
     #[arg(long, value_name = "FILE.csv")]
     out: Option<PathBuf>,
     /// Stop time (overrides the file).
@@ -150,7 +151,10 @@ fn main() -> ExitCode {
 
 fn load(file: &Path, set: &[String]) -> Result<Model, String> {
     let overrides = parse_sets(set)?;
-    compile_file(file, &overrides, &registry()).map_err(|e| e.to_string())
+    let model = compile_file(file, &overrides, &registry()).map_err(|e| e.to_string())?;
+    // No result of this command may be written over a file it read.
+    output::protect("a file of the diagram", &model.files);
+    Ok(model)
 }
 
 fn run(args: RunArgs) -> Result<(), String> {
@@ -159,10 +163,17 @@ fn run(args: RunArgs) -> Result<(), String> {
     let rig = args.live.rig_edit()?;
     let load = |sets: &[String]| {
         let overrides = parse_sets(sets)?;
-        blocksim_engine::compile::compile_file_with(&args.file, &overrides, &registry(), &|spec| {
-            rig.apply(spec)
-        })
-        .map_err(|e| e.to_string())
+        let model = blocksim_engine::compile::compile_file_with(
+            &args.file,
+            &overrides,
+            &registry(),
+            &|spec| rig.apply(spec),
+        )
+        .map_err(|e| e.to_string())?;
+        // Neither --out nor --plot may be written over a file of the diagram or a run log.
+        output::protect("a file of the diagram", &model.files);
+        output::protect("the run log of the diagram's rig", rig.take_logs()?);
+        Ok::<Model, String>(model)
     };
     if args.plot.is_some() || args.family.is_some() {
         let configure = |model: &Model| run_options(model, &args);
@@ -180,6 +191,13 @@ fn run(args: RunArgs) -> Result<(), String> {
         hook.pace_each_step = load(&args.set)
             .map(|m| m.discrete.is_empty())
             .unwrap_or(true);
+        // That load registered the diagram's files: refuse an output over one before any run.
+        if args.family.is_some() && out.is_some_and(|p| p.as_os_str() == "-") {
+            return Err("--family writes one CSV per value: `--out -` (stdout) cannot take them; give a base name (--out base.csv)".into());
+        }
+        for path in out.into_iter().chain(plot) {
+            output::check_not_an_input(path)?;
+        }
         let targets = plot::Targets {
             out,
             plot,

@@ -271,6 +271,7 @@ pub fn run_job(job: &Job) -> Outcome {
     let result = catch_unwind(AssertUnwindSafe(|| -> Result<Outcome, String> {
         let mut model = compile_file(&job.file, &job.overrides, &blocksim::registry())
             .map_err(|e| e.to_string())?;
+        crate::output::protect("a file of the diagram", &model.files);
         let mut rec = MemoryRecorder::new();
         sim::simulate(&mut model, &mut rec).map_err(|e| e.to_string())?;
         let columns: Vec<(&str, &[f64])> = rec
@@ -376,7 +377,7 @@ pub fn render_csv(header: &[String], rows: &[Vec<String>]) -> String {
 pub fn write_text(path: &Path, text: &str) -> Result<(), String> {
     write_atomically(path, |mut file| {
         file.write_all(text.as_bytes())
-            .and_then(|_| file.sync_all())
+            .and_then(|_| file.sync())
             .map_err(|e| format!("{}: cannot write: {e}", path.display()))
     })
 }
@@ -453,6 +454,10 @@ pub fn command(args: &SweepArgs) -> Result<(), String> {
         metrics.push(m);
     }
     let params = top_params(&args.file)?;
+    // The table must not replace the diagram (its subsystem files are protected as the runs
+    // load them, before the table is written).
+    crate::output::protect("the diagram", [&args.file]);
+    crate::output::check_not_an_input(&args.out)?;
     for a in &grid.axes {
         let flag = if a.name == "seed" && args.seeds.is_some() {
             "--seeds"
@@ -623,6 +628,9 @@ pub fn merge_tables(files: &[(String, String)]) -> Result<String, String> {
 
 /// `blocksim merge`.
 pub fn merge_command(args: &MergeArgs) -> Result<(), String> {
+    // The merged table must not replace one of its shards.
+    crate::output::protect("one of the tables to merge", &args.files);
+    crate::output::check_not_an_input(&args.out)?;
     let files = args
         .files
         .iter()

@@ -5,7 +5,8 @@
 //!
 //! Checks of every run: the exit status; y settles within 37 ± 0.3 °C after the setpoint step
 //! and stays there until the fan step; u stays in [0, 100]; the run log has one complete line
-//! per sample (stop/Ts + 1 of them, t = k·Ts), the connection line and the safe-state line; a
+//! per sample (stop/Ts + 1 of them, t = k·Ts), the connection line and the safe-state line (an
+//! offline run writes it only when `--log` asks, and otherwise writes nothing but its CSV); a
 //! paced run prints the pacer report on stderr, an offline run does not.
 //!
 //! Durations: the TCP and the pty runs are each the whole 400 s experiment at x20 (about 20 s of
@@ -202,8 +203,15 @@ fn check_log(log: &Path, e: &Experiment, backend: &str) -> f64 {
     gap
 }
 
-/// Run `diagrams/NAME_tom1a.yaml` in `dir` (its log lands there) into `dir/NAME.csv`.
-fn run_diagram(dir: &Path, name: &str, e: &Experiment, live: Option<&str>) -> (String, Duration) {
+/// Run `diagrams/NAME_tom1a.yaml` in `dir` (its log lands there, when written) into
+/// `dir/NAME.csv`, with `extra` arguments.
+fn run_diagram(
+    dir: &Path,
+    name: &str,
+    e: &Experiment,
+    live: Option<&str>,
+    extra: &[&str],
+) -> (String, Duration) {
     let csv = dir.join(format!("{name}.csv"));
     let d = diagram(name);
     let mut args: Vec<String> = vec![
@@ -213,6 +221,7 @@ fn run_diagram(dir: &Path, name: &str, e: &Experiment, live: Option<&str>) -> (S
         csv.to_str().unwrap().into(),
     ];
     args.extend(e.args());
+    args.extend(extra.iter().map(|a| a.to_string()));
     if let Some(backend) = live {
         args.extend([
             "--rig".into(),
@@ -236,7 +245,7 @@ fn live_run(serve_args: &[&str], e: &Experiment, name: &str) {
     let mut serve: Vec<&str> = serve_args.to_vec();
     serve.extend(["--speed", SPEED]);
     let rig = RigProcess::start(&serve);
-    let (stderr, took) = run_diagram(&dir.0, "fig10", e, Some(&rig.backend));
+    let (stderr, took) = run_diagram(&dir.0, "fig10", e, Some(&rig.backend), &[]);
     let report = stderr
         .lines()
         .find(|l| l.starts_with("real time x20: "))
@@ -264,13 +273,20 @@ fn live_run(serve_args: &[&str], e: &Experiment, name: &str) {
 #[test]
 fn fig10_offline_with_the_sim_backend() {
     let dir = TempDir::new("offline");
-    let (stderr, took) = run_diagram(&dir.0, "fig10", &FULL, None);
+    let (stderr, took) = run_diagram(&dir.0, "fig10", &FULL, None, &[]);
     assert!(
         !stderr.contains("real time x"),
         "an unpaced run prints no pacer report:\n{stderr}"
     );
     let (settle, peak) = check_response(&dir.0.join("fig10.csv"), &FULL, 30.0);
-    check_log(&dir.0.join("tom1a_fig10.log"), &FULL, "sim");
+    // The diagram's `log: tom1a_fig10.log` is for runs against a rig: the offline run writes
+    // nothing but the asked-for CSV into the directory it runs in (issue 19, item 14).
+    let mut written: Vec<String> = std::fs::read_dir(&dir.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    written.sort();
+    assert_eq!(written, ["fig10.csv"], "files written by an offline run");
     eprintln!(
         "fig10 offline: {took:.1?}; y within 37 ± 0.3 °C {settle:.2} s after the step, peak {peak:.2} °C"
     );
@@ -281,7 +297,8 @@ fn fig10_offline_with_the_sim_backend() {
 #[test]
 fn fig15_offline_with_the_sim_backend() {
     let dir = TempDir::new("offline15");
-    let (stderr, took) = run_diagram(&dir.0, "fig15", &FULL, None);
+    // Asked for on the command line, the sim backend writes its log too.
+    let (stderr, took) = run_diagram(&dir.0, "fig15", &FULL, None, &["--log", "tom1a_fig15.log"]);
     assert!(!stderr.contains("real time x"), "{stderr}");
     let (settle, peak) = check_response(&dir.0.join("fig15.csv"), &FULL, 60.0);
     check_log(&dir.0.join("tom1a_fig15.log"), &FULL, "sim");

@@ -365,7 +365,7 @@ blocks:
   bulb: {type: constant, value: 150}
   fan:  {type: step, time: 0.5, initial: -20, final: 50}
   led:  {type: constant, value: 0}
-  rig:  {type: tom1a, log: clamp.log, in: {bulb: bulb, fan: fan, led: led}}
+  rig:  {type: tom1a, log: clamp.log, sim_log: true, in: {bulb: bulb, fan: fan, led: led}}
 record: [rig.temperature]
 ";
     std::fs::write(dir.path("clamp.yaml"), yaml).unwrap();

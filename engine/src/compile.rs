@@ -47,6 +47,8 @@ pub struct BlockInfo {
 pub struct Model {
     pub name: String,
     pub file: PathBuf,
+    /// Every file the diagram was read from (canonical; the top level first).
+    pub files: Vec<PathBuf>,
     /// The evaluated top-level parameters.
     pub scope: Scope,
     pub options: SimOptions,
@@ -434,6 +436,7 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
     Ok(Model {
         name: diagram.name,
         file: diagram.file,
+        files: diagram.files,
         scope: diagram.scope,
         options,
         blocks,

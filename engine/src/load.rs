@@ -55,6 +55,9 @@ pub struct Diagram {
     pub plot: Option<PlotSpec>,
     /// Where the top-level file's simulation section and record list are (for errors later).
     pub source: SourceMap,
+    /// Every file read (canonical paths, the top level first, each once): what the CLI must
+    /// never write a result over.
+    pub files: Vec<PathBuf>,
     /// Every name a signal answers to: `blk`, `blk.port`, `blk.0`, `sub`, `sub.out`, `sub/inner`.
     pub signals: HashMap<String, SignalRef>,
 }
@@ -122,6 +125,7 @@ pub fn load_with(
         by_path: HashMap::new(),
         leaves: Vec::new(),
         chain: Vec::new(),
+        files: Vec::new(),
     };
     let top = loader.load_file(path, overrides, "", None, &Location::new(path, None))?;
     let TopLevel {
@@ -230,6 +234,7 @@ pub fn load_with(
         plot: spec.plot.clone(),
         source,
         signals,
+        files: loader.files,
     })
 }
 
@@ -277,6 +282,8 @@ struct Loader<'r> {
     leaves: Vec<PendingLeaf>,
     /// Canonical paths of the files being loaded, outermost first (recursion check).
     chain: Vec<PathBuf>,
+    /// Canonical paths of every file read so far, each once.
+    files: Vec<PathBuf>,
 }
 
 impl Loader<'_> {
@@ -337,6 +344,9 @@ impl Loader<'_> {
                 param: Some("file".into()),
                 message: format!("subsystems nested deeper than {MAX_NESTING} levels"),
             });
+        }
+        if !self.files.contains(&canonical) {
+            self.files.push(canonical.clone());
         }
         self.chain.push(canonical);
 

@@ -16,8 +16,6 @@
 //! the operating point (`--at T`) serves that model in-process and never opens the serial port
 //! or the TCP connection, nor writes the run log; the mode says which backend was not opened.
 
-use std::fs::File;
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -31,6 +29,7 @@ use crate::error::HwError;
 use crate::model::{ModelParams, PhysicsState, Tom1aModel, STATE_NAMES};
 use crate::protocol::{self, Protocol, Template};
 use crate::rig::{spawn_sim, RigHandle, RigOptions, RigStatus, SimRig};
+use crate::runlog::RunLog;
 use crate::signals::stop_requested;
 use crate::transport::{serial_open, tcp_connect, Backend, Transport};
 
@@ -274,7 +273,10 @@ pub struct Tom1aBlock {
     last_sent: Option<[f64; 3]>,
     clamped: u64,
     samples: u64,
-    log: Option<File>,
+    log: Option<RunLog>,
+    /// The first failed write of the run log (disk full...): the run ends with it at the next
+    /// check, as the record of the experiment is incomplete.
+    log_failure: Option<HwError>,
     first: Option<(Instant, f64)>,
     identity: Option<String>,
     /// Hello lines sent but not answered when the handshake succeeded: their late answers
@@ -324,6 +326,7 @@ impl Tom1aBlock {
             clamped: 0,
             samples: 0,
             log: None,
+            log_failure: None,
             first: None,
             identity: None,
             unanswered_hellos: 0,
@@ -381,23 +384,29 @@ impl Tom1aBlock {
         }
     }
 
+    /// Write a line of the run log (one write, unbuffered: a crash loses at most the sample in
+    /// flight). A failure leaves no torn line ([`RunLog::write_line`]) and is kept for
+    /// [`Self::check_log`]; later lines (the error, the safe state) are still tried.
     fn log_line(&mut self, line: &str) {
-        if let Some(f) = &mut self.log {
-            // One write per line, unbuffered: a crash loses at most the sample in flight.
-            if f.write_all(line.as_bytes()).is_err() {
-                eprintln!("warning: tom1a: cannot write the run log; logging stops");
-                self.log = None;
+        if let Some(log) = &mut self.log {
+            if let Err(e) = log.write_line(line) {
+                self.log_failure.get_or_insert(e);
             }
+        }
+    }
+
+    /// The run log's first write failure, if any: the run must end (safe state) with it.
+    fn check_log(&mut self) -> Result<(), HwError> {
+        match self.log_failure.take() {
+            None => Ok(()),
+            Some(e) => Err(HwError::Log(e.to_string())),
         }
     }
 
     fn connect(&mut self, t: f64) -> Result<(), HwError> {
         if let Some(path) = self.cfg.log.as_ref().filter(|_| !self.offline) {
-            let mut f = File::create(path)
-                .map_err(|e| HwError::io(format!("creating the run log {}", path.display()), e))?;
-            f.write_all(b"t,wall,bulb,fan,led,temperature,light,fan_speed,latency_ms,jitter_ms\n")
-                .map_err(|e| HwError::io("writing the run log", e))?;
-            self.log = Some(f);
+            // Refuses a file that is not a previous run log, and one another run holds.
+            self.log = Some(RunLog::create(path)?);
         }
         let max_line = self.cfg.protocol.max_line;
         let backend = if self.offline {
@@ -465,7 +474,7 @@ impl Tom1aBlock {
         );
         self.link = Some(link);
         self.log_line(&who);
-        Ok(())
+        self.check_log()
     }
 
     fn exchange(&mut self, line: &str) -> Result<[f64; 3], HwError> {
@@ -558,7 +567,7 @@ impl Tom1aBlock {
             (wall - (t - t0)) * 1e3
         );
         self.log_line(&row);
-        Ok(())
+        self.check_log()
     }
 }
 
@@ -659,12 +668,15 @@ impl Block for Tom1aBlock {
         };
         self.log_line(&msg);
         self.link = None;
-        result.map(|_| ()).map_err(|e| {
+        // The safe state is out; a log that could not record it still fails the run.
+        let logged = self.check_log();
+        result.map_err(|e| {
             BlockError(format!(
                 "tom1a ({}): could not put the rig in its safe state: {e}; the rig's watchdog should switch it off within 1 s",
                 self.cfg.backend
             ))
-        })
+        })?;
+        logged.map_err(|e| BlockError(format!("tom1a ({}): {e}", self.cfg.backend)))
     }
 }
 
@@ -757,6 +769,14 @@ fn template_param(
     t.map_err(|e| BuildError::param(name, e.to_string()))
 }
 
+/// The run log the block writes: `log:` against a rig outside the process; with the in-process
+/// `sim` backend only when `sim_log: true` asks for it (an offline run writes no file unasked).
+fn run_log_path(args: &BlockArgs, backend: &Backend) -> Result<Option<PathBuf>, BuildError> {
+    let sim_log = flag(args, "sim_log", false)?;
+    let log = args.text("log")?.map(PathBuf::from);
+    Ok(log.filter(|_| sim_log || *backend != Backend::Sim))
+}
+
 fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
     let backend = Backend::parse(args.text("backend")?.unwrap_or("sim"))
         .map_err(|e| BuildError::param("backend", e.to_string()))?;
@@ -797,6 +817,7 @@ fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
         },
         max_line: max_line as usize,
     };
+    let log = run_log_path(args, &backend)?;
     let cfg = Tom1aConfig {
         backend,
         sample_time: positive(args, "sample_time", 0.02)?,
@@ -807,7 +828,7 @@ fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
         safe_fan: args.finite_or("safe_fan", 100.0)?,
         limits,
         protocol: proto,
-        log: args.text("log")?.map(PathBuf::from),
+        log,
         sim: RigOptions::default(),
     };
     // The virtual rig speaks the protocol the block is configured for, and its watchdog
@@ -867,7 +888,7 @@ const TOM1A_MODEL_PARAMS: [ParamDoc; 5] = [
     MODEL_PARAMS[3],
 ];
 
-const TOM1A_PARAMS: [ParamDoc; 17] = [
+const TOM1A_PARAMS: [ParamDoc; 18] = [
     ParamDoc {
         name: "backend",
         kind: ParamKind::Text,
@@ -944,7 +965,13 @@ const TOM1A_PARAMS: [ParamDoc; 17] = [
         name: "log",
         kind: ParamKind::Text,
         default: None,
-        doc: "run log path (CSV: t, wall, commands, readings, latency_ms, jitter_ms), one flushed line per sample",
+        doc: "run log path (CSV: t, wall, commands, readings, latency_ms, jitter_ms), one complete line per sample, written unbuffered; for the tcp and serial backends (sim: see sim_log); a file that is not a previous run log is never overwritten, and a log in use by another run is refused",
+    },
+    ParamDoc {
+        name: "sim_log",
+        kind: ParamKind::Number,
+        default: Some("false"),
+        doc: "also write the `log:` with the sim backend (true or 1); by default an offline run writes no log",
     },
     MODEL_PARAMS[0],
     MODEL_PARAMS[1],

@@ -23,6 +23,45 @@ pub fn set_rig_backend(spec: &mut DiagramSpec, backend: &str) -> Result<usize> {
     Ok(n)
 }
 
+/// `--log PATH`: the run log of every top-level `tom1a` block of this file is `PATH`, with any
+/// backend (the `sim` backend too: `sim_log: true`). Returns how many blocks were changed; the
+/// caller refuses more than one in the whole diagram (one log cannot take two rigs).
+pub fn set_run_log(spec: &mut DiagramSpec, path: &str) -> usize {
+    let mut n = 0;
+    for b in spec.blocks.values_mut().filter(|b| b.kind == "tom1a") {
+        b.fields
+            .insert("log".to_string(), Value::Text(path.to_string()));
+        b.fields.insert("sim_log".to_string(), Value::Bool(true));
+        n += 1;
+    }
+    n
+}
+
+/// The run logs the `tom1a` blocks of this file will write (as their `log:` says, relative to
+/// the working directory): the block's rule of `sim_log`, read from the spec, so that the CLI
+/// can refuse an output over a log before anything runs.
+pub fn run_logs(spec: &DiagramSpec) -> Vec<std::path::PathBuf> {
+    spec.blocks
+        .values()
+        .filter(|b| b.kind == "tom1a")
+        .filter_map(|b| {
+            let Some(Value::Text(log)) = b.fields.get("log") else {
+                return None;
+            };
+            let sim = match b.fields.get("backend") {
+                None => true,
+                Some(Value::Text(t)) => t.trim() == "sim",
+                Some(_) => false,
+            };
+            let sim_log = matches!(
+                b.fields.get("sim_log"),
+                Some(Value::Bool(true)) | Some(Value::Number(1.0))
+            );
+            (!sim || sim_log).then(|| std::path::PathBuf::from(log))
+        })
+        .collect()
+}
+
 /// `blocksim rig serve`: block until SIGINT/SIGTERM (install the handler first with
 /// [`crate::install_stop_signal_handler`]) or until the server ends by itself, then stop the
 /// server. Prints nothing; the caller prints `server.backend()` before calling this.

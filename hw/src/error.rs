@@ -58,6 +58,10 @@ pub enum HwError {
     /// A configuration value is invalid (backend string, option).
     #[error("{0}")]
     Config(String),
+    /// The run log could not be written (disk full, I/O error): the run ends, as the record of
+    /// the experiment would be incomplete.
+    #[error("{0}; the run is stopped: its record would be incomplete (the log keeps every complete line)")]
+    Log(String),
     /// The serial port could not be opened or configured.
     #[error("serial port {device}: {message}")]
     Serial {

@@ -11,6 +11,7 @@
 //! * [`block`]: the `tom1a_model` and `tom1a` blocks, registered by [`register`];
 //! * [`rig`]: the virtual rig server (TCP, pty, in-memory) with watchdog and fault injection;
 //! * [`realtime`]: the pacer that holds a run to the wall clock;
+//! * [`runlog`]: the run log (never over a foreign file, locked while live, no torn line);
 //! * [`cli`]: what the command line calls (`--rig`, `rig serve`);
 //! * [`signals`]: SIGINT/SIGTERM as a polled stop request, so a stopped run still ends with
 //!   the rig in its safe state.
@@ -26,6 +27,7 @@ pub mod pty;
 pub mod realtime;
 pub mod rig;
 pub mod rng;
+pub mod runlog;
 pub mod signals;
 pub mod transport;
 

@@ -1,0 +1,205 @@
+//! The run log of a `tom1a` block: the experiment's record, so it must neither destroy what
+//! was there before nor lose lines silently.
+//!
+//! * **Opening never destroys a file that is not ours.** An existing regular file is reused
+//!   only when it starts with the log's [`HEADER`] (a previous run log of blocksim) or is
+//!   empty; anything else (a diagram, a result CSV) is refused, untouched.
+//! * **One live run per log.** The file is locked (`flock`, exclusive, non-blocking) before it
+//!   is truncated, and stays locked while the block holds it: a second run pointed at the same
+//!   log fails at once and cannot wipe the first one's record.
+//! * **Every line is complete or absent.** A line is written with one `write_all`; when that
+//!   fails (disk full, I/O error) the file is cut back to the end of the last complete line and
+//!   the error is kept for the block to end the run with ([`RunLog::write_line`]).
+//! * A character device or FIFO (`/dev/stderr`, a pipe to a logger) is written in place, neither
+//!   locked nor truncated.
+
+use std::fs::{File, OpenOptions};
+use std::io::{self, Read, Write};
+use std::os::unix::fs::FileTypeExt;
+use std::os::unix::io::AsRawFd;
+use std::path::{Path, PathBuf};
+
+use crate::error::HwError;
+
+/// The first line of every run log: how a previous run log is recognised.
+pub const HEADER: &str = "t,wall,bulb,fan,led,temperature,light,fan_speed,latency_ms,jitter_ms\n";
+
+/// An open, locked run log.
+#[derive(Debug)]
+pub struct RunLog {
+    file: File,
+    path: PathBuf,
+    /// A regular file (locked, truncated to `complete` after a failed write).
+    regular: bool,
+    /// Bytes of complete lines written.
+    complete: u64,
+}
+
+impl RunLog {
+    /// Open `path` as a run log and write the header (the module doc says what is refused).
+    pub fn create(path: &Path) -> Result<RunLog, HwError> {
+        let shown = path.display();
+        let kind = match std::fs::metadata(path) {
+            Ok(meta) => Some(meta.file_type()),
+            Err(e) if e.kind() == io::ErrorKind::NotFound => None,
+            Err(e) => return Err(HwError::io(format!("the run log {shown}"), e)),
+        };
+        let mut log = match kind {
+            Some(k) if k.is_char_device() || k.is_fifo() => {
+                let file = OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .map_err(|e| HwError::io(format!("opening the run log {shown}"), e))?;
+                RunLog {
+                    file,
+                    path: path.to_path_buf(),
+                    regular: false,
+                    complete: 0,
+                }
+            }
+            None => Self::open_regular(path)?,
+            Some(k) if k.is_file() => Self::open_regular(path)?,
+            Some(_) => {
+                return Err(HwError::Config(format!(
+                "the run log {shown} is not a regular file (a directory?); give `log:` a file name"
+            )))
+            }
+        };
+        log.write_line(HEADER)?;
+        Ok(log)
+    }
+
+    fn open_regular(path: &Path) -> Result<RunLog, HwError> {
+        let shown = path.display();
+        // No `truncate`: nothing is cut before the lock is held and the content is checked.
+        let mut file = OpenOptions::new()
+            .read(true)
+            .append(true)
+            .create(true)
+            .open(path)
+            .map_err(|e| HwError::io(format!("opening the run log {shown}"), e))?;
+        // SAFETY: flock on a valid, owned descriptor.
+        if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+            let e = io::Error::last_os_error();
+            return Err(if e.kind() == io::ErrorKind::WouldBlock {
+                HwError::Config(format!(
+                    "the run log {shown} is in use by another run (it is locked); wait for that run to end, or give this one another `log:`"
+                ))
+            } else {
+                HwError::io(format!("locking the run log {shown}"), e)
+            });
+        }
+        let mut start = Vec::with_capacity(HEADER.len());
+        (&mut file)
+            .take(HEADER.len() as u64)
+            .read_to_end(&mut start)
+            .map_err(|e| HwError::io(format!("reading the run log {shown}"), e))?;
+        if !start.is_empty() && start != HEADER.as_bytes() {
+            return Err(HwError::Config(format!(
+                "{shown} exists and is not a blocksim run log (its first line is not `{}`): refusing to overwrite it; move it away or give `log:` another path",
+                HEADER.trim_end()
+            )));
+        }
+        // Ours (or empty), and locked: the previous run's lines go.
+        file.set_len(0)
+            .map_err(|e| HwError::io(format!("truncating the run log {shown}"), e))?;
+        Ok(RunLog {
+            file,
+            path: path.to_path_buf(),
+            regular: true,
+            complete: 0,
+        })
+    }
+
+    /// Write one line (with its `\n`) in one call, unbuffered: a crash loses at most the line
+    /// in flight. On failure a regular file is cut back to its last complete line, so no torn
+    /// line stays, and the error names the log.
+    pub fn write_line(&mut self, line: &str) -> Result<(), HwError> {
+        match self.file.write_all(line.as_bytes()) {
+            Ok(()) => {
+                self.complete += line.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                if self.regular {
+                    let _ = self.file.set_len(self.complete);
+                }
+                Err(HwError::io(
+                    format!("writing the run log {}", self.path.display()),
+                    e,
+                ))
+            }
+        }
+    }
+
+    /// The log's path as given.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("blocksim-runlog-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_foreign_file_is_refused_untouched_and_a_previous_log_reused() {
+        let dir = scratch("foreign");
+        let diagram = dir.join("d.yaml");
+        std::fs::write(&diagram, "blocks: {}\n").unwrap();
+        let e = RunLog::create(&diagram).unwrap_err().to_string();
+        assert!(e.contains("is not a blocksim run log"), "{e}");
+        assert_eq!(std::fs::read_to_string(&diagram).unwrap(), "blocks: {}\n");
+
+        let log = dir.join("run.log");
+        std::fs::write(&log, format!("{HEADER}0,0,1,2,3,4,5,6,7,8\n")).unwrap();
+        let mut l = RunLog::create(&log).unwrap();
+        l.write_line("# next run\n").unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&log).unwrap(),
+            format!("{HEADER}# next run\n")
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_live_log_is_locked_against_a_second_run() {
+        let dir = scratch("lock");
+        let path = dir.join("run.log");
+        let mut first = RunLog::create(&path).unwrap();
+        first.write_line("1,2\n").unwrap();
+        let e = RunLog::create(&path).unwrap_err().to_string();
+        assert!(e.contains("in use by another run"), "{e}");
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            format!("{HEADER}1,2\n")
+        );
+        drop(first);
+        assert!(RunLog::create(&path).is_ok(), "the lock ends with the log");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_failed_write_on_a_full_device_is_an_error_naming_the_log() {
+        // /dev/full: every write fails with ENOSPC (Linux). A character device: not truncated.
+        if !Path::new("/dev/full").exists() {
+            eprintln!("skipped: no /dev/full on this system");
+            return;
+        }
+        let e = RunLog::create(Path::new("/dev/full"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("writing the run log /dev/full") && e.contains("No space left"),
+            "{e}"
+        );
+    }
+}
