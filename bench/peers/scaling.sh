@@ -2,6 +2,8 @@
 # blocksim alone: time and max RSS against the simulated horizon and against the diagram's size
 # (N copies of the Fig. 3 loop), and sweep throughput on 1 and 2 threads. Markdown tables on
 # stdout (and results/scaling.md). Run after run_all.sh (it uses its venv).
+# The rows go to stdout, which timerun.py sends to /dev/null: never `--out /dev/null`, which an
+# older blocksim (or any tool that writes atomically) would replace by a regular file as root.
 # Usage: sh bench/peers/scaling.sh [RUNS]
 set -e
 cd "$(dirname "$0")"; RUNS=${1:-5}; MAIN=$(cd ../.. && pwd)
@@ -15,13 +17,13 @@ row() { # label json -> | label | compile ms | simulate ms | process ms | RSS Mi
 echo "Horizon (Fig. 3 loop, rtol 1e-6, atol 1e-9, rows every 0.01 s written to /dev/null; medians of $RUNS):"; echo
 echo "| stop s | compile ms | simulate ms | process ms | max RSS MiB |"; echo "|---|---|---|---|---|"
 for T in 30 300 3000 30000; do
-  row $T "$($PY timerun.py $RUNS $BS run fig03_peers.yaml --stop $T --out /dev/null --rtol 1e-6 --atol 1e-9 --output-step 0.01 --stats)"
+  row $T "$($PY timerun.py --discard-stdout $RUNS $BS run fig03_peers.yaml --stop $T --rtol 1e-6 --atol 1e-9 --output-step 0.01 --stats)"
 done
 echo; echo "Size (N copies of the loop, 26 blocks and 13 states each, 30 s, rtol 1e-6, rows every 0.01 s to /dev/null):"; echo
 echo "| copies (blocks) | compile ms | simulate ms | process ms | max RSS MiB |"; echo "|---|---|---|---|---|"
 for N in 1 10 100 1000; do
   $PY gen_copies.py $N copies_$N.yaml
-  row "$N ($((N * 26)))" "$($PY timerun.py $RUNS $BS run copies_$N.yaml --out /dev/null --output-step 0.01 --stats)"
+  row "$N ($((N * 26)))" "$($PY timerun.py --discard-stdout $RUNS $BS run copies_$N.yaml --output-step 0.01 --stats)"
   rm -f copies_$N.yaml
 done
 echo; echo "Sweep (200 runs of the 30 s loop over Tc, metric max(y); medians of $RUNS):"; echo
