@@ -32,7 +32,9 @@
 # less than the noise (the overshoot by 0.2 degC at most).
 #
 # Run log: `log: tom1a_fig15.log` (a text field, not a parameter), relative to the directory the
-# run is started in: one CSV line per sample (hw/PROTOCOL.md, "Run log").
+# run is started in: one CSV line per sample (hw/PROTOCOL.md, "Run log"). Written by runs against
+# a rig (--rig tcp:... or serial:...); the offline sim backend writes it only when asked
+# (--log FILE, or `sim_log: true` here).
 name: Fig. 15 / Fig. 16 on the TOM1A rig - DIPDT RM-DTC with an Integrator Limited input
 params:
   Ks: 0.01
