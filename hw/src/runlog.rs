@@ -15,7 +15,7 @@
 
 use std::fs::{File, OpenOptions};
 use std::io::{self, Read, Write};
-use std::os::unix::fs::FileTypeExt;
+use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
 use std::os::unix::io::AsRawFd;
 use std::path::{Path, PathBuf};
 
@@ -46,10 +46,27 @@ impl RunLog {
         };
         let mut log = match kind {
             Some(k) if k.is_char_device() || k.is_fifo() => {
+                // Non-blocking open: a FIFO nobody reads is an error now, not a hang at the
+                // first sample (with a live rig waiting).
                 let file = OpenOptions::new()
                     .write(true)
+                    .custom_flags(libc::O_NONBLOCK)
                     .open(path)
-                    .map_err(|e| HwError::io(format!("opening the run log {shown}"), e))?;
+                    .map_err(|e| match e.raw_os_error() {
+                        Some(libc::ENXIO) => HwError::Config(format!(
+                            "the run log {shown} is a FIFO that no process reads; start its reader first"
+                        )),
+                        _ => HwError::io(format!("opening the run log {shown}"), e),
+                    })?;
+                // Then blocking writes again: a slow reader delays a sample, it does not fail it.
+                // SAFETY: fcntl on a valid, owned descriptor.
+                unsafe {
+                    let fd = file.as_raw_fd();
+                    let flags = libc::fcntl(fd, libc::F_GETFL);
+                    if flags >= 0 {
+                        libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK);
+                    }
+                }
                 RunLog {
                     file,
                     path: path.to_path_buf(),
@@ -184,6 +201,18 @@ mod tests {
         );
         drop(first);
         assert!(RunLog::create(&path).is_ok(), "the lock ends with the log");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_fifo_without_reader_is_an_error_not_a_hang() {
+        let dir = scratch("fifo");
+        let fifo = dir.join("log.fifo");
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: a valid C string.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let e = RunLog::create(&fifo).unwrap_err().to_string();
+        assert!(e.contains("is a FIFO that no process reads"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 
