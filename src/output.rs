@@ -10,7 +10,9 @@
 //!   directory, renamed over the path only when the whole result is written. A failed or
 //!   interrupted run leaves the previous file (or none), never a torn one, and the temporary
 //!   file is removed on every ending that unwinds (errors, panics, and SIGINT/SIGTERM, which
-//!   end the run through the stop flag of `blocksim_hw::signals` and return an error here).
+//!   end the run through the stop flag of `blocksim_hw::signals` and return an error here),
+//!   and by the signal handler itself when a second signal exits a stuck run at once
+//!   (`blocksim_hw::exit_cleanup`).
 //!
 //! Every path a command reads (the diagram, its subsystem files, a rig's run log, merge's
 //! shards) is registered with [`protect`]; writing a result over one of them is refused before
@@ -223,6 +225,8 @@ impl Sink {
 struct TempFile {
     path: PathBuf,
     committed: bool,
+    /// Removed by the signal handler too, if a second signal exits the process at once.
+    _on_exit: blocksim_hw::exit_cleanup::Registered,
 }
 
 impl TempFile {
@@ -244,13 +248,15 @@ impl TempFile {
             let path = target.with_file_name(format!(".{name}.tmp-{suffix}"));
             match OpenOptions::new().write(true).create_new(true).open(&path) {
                 Ok(file) => {
+                    let on_exit = blocksim_hw::exit_cleanup::register(&path);
                     return Ok((
                         TempFile {
                             path,
                             committed: false,
+                            _on_exit: on_exit,
                         },
                         file,
-                    ))
+                    ));
                 }
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last = Some(e),
                 Err(e) => {

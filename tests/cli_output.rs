@@ -305,3 +305,37 @@ fn proc_pid(dir: &TempDir) -> u32 {
 fn libc_sighup() -> i32 {
     1 // SIGHUP on every Unix
 }
+
+/// A paced run whose steps are 20 s long: a stop request waits for the end of the step, so a
+/// second Ctrl-C exits at once (status 130) from the signal handler.
+const STUCK: &str = "simulation: {stop: 100, max_step: 20}\nblocks:\n  one: {type: constant, value: 1}\n  x: {type: integrator, in: [one]}\nrecord: [x]\n";
+
+#[test]
+fn a_second_ctrl_c_leaves_no_temporary_file_either() {
+    let dir = TempDir::new("out-second-signal");
+    std::fs::write(dir.path("stuck.yaml"), STUCK).unwrap();
+    let proc = Proc::spawn(
+        &["run", "stuck.yaml", "--out", "out.csv", "--realtime"],
+        &dir.0,
+    );
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while !names(&dir.0).iter().any(|n| n.starts_with(".out.csv.tmp-")) {
+        assert!(Instant::now() < deadline, "no temporary file appeared");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = proc_pid(&dir);
+    for _ in 0..2 {
+        // The process is not reaped before `wait`: the pid stays ours.
+        let _ = Command::new("kill")
+            .arg("-INT")
+            .arg(pid.to_string())
+            .status();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (status, stderr) = proc.wait(Duration::from_secs(30));
+    assert!(!status.success(), "the run succeeded:\n{stderr}");
+    // Either the first signal ended the run (the normal path) or the second exited at once
+    // (130); neither leaves a file.
+    assert_eq!(names(&dir.0), ["stuck.yaml"], "files left ({status})");
+}

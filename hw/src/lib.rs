@@ -14,13 +14,15 @@
 //! * [`runlog`]: the run log (never over a foreign file, locked while live, no torn line);
 //! * [`cli`]: what the command line calls (`--rig`, `rig serve`);
 //! * [`signals`]: SIGINT/SIGTERM as a polled stop request, so a stopped run still ends with
-//!   the rig in its safe state.
+//!   the rig in its safe state; [`exit_cleanup`]: the temporary files a signal handler removes
+//!   before it exits the process at once.
 
 #![warn(missing_docs)]
 
 pub mod block;
 pub mod cli;
 pub mod error;
+pub mod exit_cleanup;
 pub mod model;
 pub mod protocol;
 pub mod pty;

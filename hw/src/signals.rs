@@ -12,6 +12,8 @@ static STOP: AtomicBool = AtomicBool::new(false);
 
 extern "C" fn on_signal(_sig: libc::c_int) {
     if STOP.swap(true, Ordering::SeqCst) {
+        // Nothing unwinds after _exit: remove the temporary files first (async-signal-safe).
+        crate::exit_cleanup::remove_registered();
         // SAFETY: _exit is async-signal-safe.
         unsafe { libc::_exit(130) };
     }

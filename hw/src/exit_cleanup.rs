@@ -1,0 +1,86 @@
+//! Files to remove if the process must exit from a signal handler.
+//!
+//! Normally a stop signal only raises the flag of [`crate::signals`]: the run ends, and the
+//! owner of a temporary file removes it on the normal path. The exception is the second signal
+//! of a stuck run, which exits at once (`_exit(130)`): nothing unwinds then, so the signal
+//! handler removes the files registered here first. `unlink` is async-signal-safe; the handler
+//! only loads pointers and calls it.
+//!
+//! The registered names are never freed (a handler may be reading one while the owner
+//! unregisters it): a few bytes per temporary file, for the life of the process.
+
+use std::ffi::{c_char, CString};
+use std::path::Path;
+use std::ptr;
+use std::sync::atomic::{AtomicPtr, Ordering};
+
+/// Temporary files alive at once (outputs being written); more are simply not registered.
+const SLOTS: usize = 16;
+
+static PATHS: [AtomicPtr<c_char>; SLOTS] = [const { AtomicPtr::new(ptr::null_mut()) }; SLOTS];
+
+/// A registered path; unregisters on drop.
+#[derive(Debug)]
+pub struct Registered(Option<usize>);
+
+/// Register `path` to be removed if the process exits from a signal handler.
+pub fn register(path: &Path) -> Registered {
+    use std::os::unix::ffi::OsStrExt;
+    let Ok(name) = CString::new(path.as_os_str().as_bytes()) else {
+        return Registered(None);
+    };
+    let raw = name.into_raw();
+    for (i, slot) in PATHS.iter().enumerate() {
+        if slot
+            .compare_exchange(ptr::null_mut(), raw, Ordering::SeqCst, Ordering::SeqCst)
+            .is_ok()
+        {
+            return Registered(Some(i));
+        }
+    }
+    // SAFETY: `raw` came from `into_raw` above and was published nowhere.
+    drop(unsafe { CString::from_raw(raw) });
+    Registered(None)
+}
+
+impl Drop for Registered {
+    fn drop(&mut self) {
+        if let Some(i) = self.0 {
+            // Leaked on purpose (module doc).
+            PATHS[i].store(ptr::null_mut(), Ordering::SeqCst);
+        }
+    }
+}
+
+/// Remove every registered file. Async-signal-safe: for the signal handler, just before it
+/// exits.
+pub fn remove_registered() {
+    for slot in &PATHS {
+        let p = slot.load(Ordering::SeqCst);
+        if !p.is_null() {
+            // SAFETY: a NUL-terminated name that is never freed.
+            unsafe { libc::unlink(p) };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn registered_files_are_removed_and_unregistered_ones_kept() {
+        let dir =
+            std::env::temp_dir().join(format!("blocksim-exit-cleanup-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (a, b) = (dir.join("a.tmp"), dir.join("b.tmp"));
+        std::fs::write(&a, "a").unwrap();
+        std::fs::write(&b, "b").unwrap();
+        let _ra = register(&a);
+        drop(register(&b));
+        remove_registered();
+        assert!(!a.exists());
+        assert!(b.exists(), "unregistered, so kept");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
