@@ -127,6 +127,11 @@ fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // A signal that ends a command still removes its temporary output files (`run` and `rig
+    // serve` replace this with the handler that stops the run cleanly).
+    if let Err(e) = blocksim_hw::exit_cleanup::remove_on_fatal_signals() {
+        eprintln!("warning: {e}");
+    }
     let result = match cli.command {
         Command::Run(args) => run(args),
         Command::Check { file, set } => check(&file, &set),

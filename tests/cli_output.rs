@@ -6,7 +6,8 @@
 //!   were; a symlink stays a link and its target gets the result;
 //! * an output that names the diagram, one of its subsystem files (also through a hard link,
 //!   a symlink or another spelling of the path) is refused before anything is written;
-//! * a run stopped by SIGINT, SIGTERM or SIGHUP leaves no temporary file and no output.
+//! * a run stopped by SIGINT, SIGTERM, SIGHUP or SIGQUIT, or by a second SIGINT while it is
+//!   stuck, leaves no temporary file and no output.
 //!
 //! The device-node test needs root (mknod); it says so and skips otherwise. The node it makes
 //! is its own, in a temporary directory, with /dev/null's numbers: the real /dev/null is never
@@ -249,9 +250,10 @@ const LONG: &str = "simulation: {stop: 60, output_step: 0.01}\nblocks:\n  w: {ty
 
 #[test]
 fn a_signal_mid_run_leaves_no_temporary_file_and_no_output() {
+    use std::os::unix::process::ExitStatusExt;
     let dir = TempDir::new("out-signal");
     std::fs::write(dir.path("long.yaml"), LONG).unwrap();
-    for signal in ["INT", "TERM", "HUP"] {
+    for (signal, number) in [("INT", 2), ("TERM", 15), ("HUP", 1), ("QUIT", 3)] {
         let proc = Proc::spawn(
             &["run", "long.yaml", "--out", "out.csv", "--realtime"],
             &dir.0,
@@ -271,25 +273,24 @@ fn a_signal_mid_run_leaves_no_temporary_file_and_no_output() {
             .unwrap()
             .success());
         let (status, stderr) = proc.wait(Duration::from_secs(20));
-        use std::os::unix::process::ExitStatusExt;
-        if signal == "HUP" && status.signal() == Some(libc_sighup()) {
-            // SIGHUP killed the process before its handler existed (hw/src/signals.rs handles
-            // SIGINT and SIGTERM only on this branch): nothing could clean up.
-            eprintln!("note: SIGHUP is not handled by this build; its case is not checked");
-            for n in names(&dir.0) {
-                if n != "long.yaml" {
-                    std::fs::remove_file(dir.path(&n)).unwrap();
-                }
-            }
-            continue;
-        }
         assert!(!status.success(), "SIG{signal}: the run succeeded");
-        assert!(stderr.contains("stopped by"), "SIG{signal}: {stderr}");
-        assert_eq!(
-            names(&dir.0),
-            ["long.yaml"],
-            "SIG{signal} left files behind"
-        );
+        if status.signal() == Some(number) {
+            // A signal this build does not stop a run on (SIGHUP and SIGQUIT until
+            // hw/src/signals.rs handles them): the process died by it, as by default, after
+            // removing its temporary file (hw/src/exit_cleanup.rs).
+            assert!(
+                ["HUP", "QUIT"].contains(&signal),
+                "SIG{signal} killed the run"
+            );
+        } else {
+            assert!(stderr.contains("stopped by"), "SIG{signal}: {stderr}");
+        }
+        // (SIGQUIT's default action may dump a core file, which is not ours to judge.)
+        let left: Vec<String> = names(&dir.0)
+            .into_iter()
+            .filter(|n| !n.starts_with("core"))
+            .collect();
+        assert_eq!(left, ["long.yaml"], "SIG{signal} left files behind");
     }
 }
 
@@ -300,10 +301,6 @@ fn proc_pid(dir: &TempDir) -> u32 {
         .find_map(|n| n.strip_prefix(".out.csv.tmp-"))
         .and_then(|pid| pid.parse().ok())
         .expect("a temporary file named after its process")
-}
-
-fn libc_sighup() -> i32 {
-    1 // SIGHUP on every Unix
 }
 
 /// A paced run whose steps are 20 s long: a stop request waits for the end of the step, so a

@@ -502,9 +502,10 @@ fn interrupted_run_leaves_previous_or_complete_output() {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    // Not asserted (the CLI owner's call): SIGINT's default action kills the process before
-    // write_atomically can remove its temporary file.
-    if !leftovers.is_empty() {
-        eprintln!("note: SIGINT left temporary files: {leftovers:?}");
-    }
+    // Whenever SIGINT lands, the temporary file goes: the run ends through the stop flag, or,
+    // before the run installs that handler, the one of main() removes it (there is none yet).
+    assert!(
+        leftovers.is_empty(),
+        "SIGINT left temporary files: {leftovers:?}"
+    );
 }

@@ -6,6 +6,9 @@
 //! handler removes the files registered here first. `unlink` is async-signal-safe; the handler
 //! only loads pointers and calls it.
 //!
+//! Commands that do not poll the stop flag get [`remove_on_fatal_signals`]: a signal then
+//! removes the registered files and ends the process as its default action would.
+//!
 //! The registered names are never freed (a handler may be reading one while the owner
 //! unregisters it): a few bytes per temporary file, for the life of the process.
 
@@ -62,6 +65,42 @@ pub fn remove_registered() {
             unsafe { libc::unlink(p) };
         }
     }
+}
+
+/// The signals that end a process by default and that a terminal or a supervisor sends.
+const FATAL: [libc::c_int; 4] = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP, libc::SIGQUIT];
+
+extern "C" fn remove_and_die(sig: libc::c_int) {
+    remove_registered();
+    // SAFETY: signal and raise are async-signal-safe; with the default action restored, the
+    // signal raised again ends the process as it would have without this handler (the same
+    // status for the parent) once the handler returns.
+    unsafe {
+        libc::signal(sig, libc::SIG_DFL);
+        libc::raise(sig);
+    }
+}
+
+/// For commands that do not stop on [`crate::signals`]' flag (everything but `run` and `rig
+/// serve`, which install that handler over this one): SIGINT, SIGTERM, SIGHUP and SIGQUIT still
+/// end the process as by default, after removing the registered temporary files.
+pub fn remove_on_fatal_signals() -> Result<(), crate::HwError> {
+    for sig in FATAL {
+        // SAFETY: a zeroed sigaction with a valid handler and an empty mask is well formed.
+        let rc = unsafe {
+            let mut sa: libc::sigaction = std::mem::zeroed();
+            sa.sa_sigaction = remove_and_die as extern "C" fn(libc::c_int) as libc::sighandler_t;
+            libc::sigemptyset(&mut sa.sa_mask);
+            libc::sigaction(sig, &sa, std::ptr::null_mut())
+        };
+        if rc != 0 {
+            return Err(crate::HwError::io(
+                "installing the signal handler that removes temporary files",
+                std::io::Error::last_os_error(),
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
