@@ -387,35 +387,49 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
             );
         }
     }
+    // The run asks each block for its next switching time one at a time; list the first few.
+    const LISTED: usize = 8;
     let _ = writeln!(
         out,
-        "\nbreakpoints known in advance (images through delays up to depth {}):",
-        o.delay_breakpoint_depth
+        "\nbreakpoints known in advance (the first {LISTED} per block; each jump's images are followed through every delay to stop):"
     );
-    if model.source_breakpoints.is_empty() {
-        let _ = writeln!(out, "  none");
-    }
-    for (t, b) in &model.source_breakpoints {
-        let images: Vec<String> = model.downstream_delays[*b]
-            .iter()
-            .map(|&d| {
-                format!(
-                    "{} (via {})",
-                    t + model.delays[d].delay,
-                    model.info[model.delays[d].block].path
-                )
-            })
-            .collect();
-        let _ = writeln!(
-            out,
-            "  t = {t} from {}{}",
-            model.info[*b].path,
-            if images.is_empty() {
-                String::new()
-            } else {
-                format!("; first images {}", images.join(", "))
+    let mut any = false;
+    for (b, block) in model.blocks.iter().enumerate() {
+        let mut after = o.start;
+        let mut times = Vec::new();
+        while let Some(t) = block.next_breakpoint(after) {
+            if !(t > after) || t > o.stop || times.len() == LISTED {
+                break;
             }
-        );
+            times.push(t);
+            after = t;
+        }
+        for t in times {
+            any = true;
+            let images: Vec<String> = model.downstream_delays[b]
+                .iter()
+                .map(|&d| {
+                    format!(
+                        "{} (via {})",
+                        t + model.delays[d].delay,
+                        model.info[model.delays[d].block].path
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                out,
+                "  t = {t} from {}{}",
+                model.info[b].path,
+                if images.is_empty() {
+                    String::new()
+                } else {
+                    format!("; first images {}", images.join(", "))
+                }
+            );
+        }
+    }
+    if !any {
+        let _ = writeln!(out, "  none");
     }
     let names: Vec<&str> = model.record.iter().map(|(n, _)| n.as_str()).collect();
     let _ = writeln!(

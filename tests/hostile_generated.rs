@@ -117,7 +117,7 @@ const SIM_KEYS: &[&str] = &[
     "initial_step",
     "step",
     "output_step",
-    "delay_breakpoint_depth",
+    "zero_crossing_interval",
     "stpo",
 ];
 const SIM_VALUES: &[&str] = &[

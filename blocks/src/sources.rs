@@ -1,20 +1,22 @@
 //! Sources: blocks with no inputs (`constant`, `step`, `ramp`, `sine`, `pulse`, `clock`,
 //! `uniform_noise`).
 //!
-//! # Switching times use the mode mechanism
+//! # Switching times are landings, not comparisons
 //!
 //! The engine lands exactly on breakpoints; at a breakpoint it evaluates the left-side value for
-//! the step that ends there and the right-side value for the step that starts there, calling
-//! [`Block::update_mode`] in between. A source with a switching time therefore never decides
-//! its branch by comparing `t` with the switching time inside [`Block::output`] (at `t == time`
-//! that comparison would give the right-side value at the end of the step that ends there, and
-//! the result would hinge on the last bit of `t`). Instead it keeps a *mode* (`switched`,
-//! `started`, `on`) that only [`Block::update_mode`] changes, from `t` alone; `output` reads the
-//! mode. The same formula produces the breakpoints and decides the mode, so `update_mode` at a
-//! breakpoint `t_b` sees exactly `t == t_b`.
+//! the step that ends there and the right-side value for the step that starts there, switching
+//! the block in between. A source with a switching time therefore never decides its branch by
+//! comparing `t` with the switching time inside [`Block::output`] (at `t == time` that
+//! comparison would give the right-side value at the end of the step that ends there, and the
+//! result would hinge on the last bit of `t`). It keeps a *mode* (`switched`, `started`, `on`)
+//! that only [`Block::take_breakpoint`] changes, from the switching time the engine queued
+//! (one of the times [`Block::next_breakpoint`] returned, or the start), never from the landing
+//! time: a landing serves every cause within the loop's "same time", so a step at 0.8 may be
+//! served by the landing at 0.7999999999999999 that a delayed image asked for, and a test
+//! `t >= 0.8` there would lose the switch. The same formula produces the times and decides the
+//! mode, so `take_breakpoint(t_b)` sees exactly the `t_b` it declared.
 
 use blocksim_engine::block::{Block, LinearModel, Ports, SampleTime};
-use blocksim_engine::compile::MAX_BREAKPOINTS_PER_BLOCK;
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
 
 use crate::util::{integer, non_negative, positive, source_model};
@@ -110,21 +112,19 @@ pub static STEP: BlockType = BlockType {
     build: build_step,
 };
 
-/// The switching rule of the sources that switch once: the mode becomes `t >= at`. Returns
-/// whether it changed.
-fn switch_at(mode: &mut bool, t: f64, at: f64) -> bool {
-    let on = t >= at;
+/// The switching rule of the sources that switch once at `time`: from the queued time `at` on,
+/// the mode is `at >= time`. Returns whether it changed.
+fn switch_at(mode: &mut bool, at: f64, time: f64) -> bool {
+    let on = at >= time;
     std::mem::replace(mode, on) != on
 }
 
-/// Declare the switching time `at` as a breakpoint when it lies in `[start, stop]`.
-fn breakpoint_in(at: f64, start: f64, stop: f64, out: &mut Vec<f64>) {
-    if (start..=stop).contains(&at) {
-        out.push(at);
-    }
+/// The one switching time `time`, if it comes after `after`.
+fn once_after(time: f64, after: f64) -> Option<f64> {
+    (time > after).then_some(time)
 }
 
-/// A step at `time`. The mode `switched` (`t >= time`) is set by `update_mode` only.
+/// A step at `time`. The mode `switched` is set by `take_breakpoint` only.
 #[derive(Clone, Debug)]
 pub struct Step {
     pub time: f64,
@@ -167,11 +167,11 @@ impl Block for Step {
             self.initial
         };
     }
-    fn update_mode(&mut self, t: f64, _x: &mut [f64], _u: &[f64]) -> bool {
-        switch_at(&mut self.switched, t, self.time)
+    fn take_breakpoint(&mut self, at: f64) -> bool {
+        switch_at(&mut self.switched, at, self.time)
     }
-    fn breakpoints(&self, start: f64, stop: f64, out: &mut Vec<f64>) {
-        breakpoint_in(self.time, start, stop, out);
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
+        once_after(self.time, after)
     }
     fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
         Some(source_model())
@@ -209,7 +209,7 @@ pub static RAMP: BlockType = BlockType {
     build: build_ramp,
 };
 
-/// A ramp from `start`. The mode `started` (`t >= start`) is set by `update_mode` only.
+/// A ramp from `start`. The mode `started` is set by `take_breakpoint` only.
 #[derive(Clone, Debug)]
 pub struct Ramp {
     pub slope: f64,
@@ -252,11 +252,11 @@ impl Block for Ramp {
             self.initial
         };
     }
-    fn update_mode(&mut self, t: f64, _x: &mut [f64], _u: &[f64]) -> bool {
-        switch_at(&mut self.started, t, self.start)
+    fn take_breakpoint(&mut self, at: f64) -> bool {
+        switch_at(&mut self.started, at, self.start)
     }
-    fn breakpoints(&self, start: f64, stop: f64, out: &mut Vec<f64>) {
-        breakpoint_in(self.start, start, stop, out);
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
+        once_after(self.start, after)
     }
     fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
         Some(source_model())
@@ -367,7 +367,7 @@ pub static PULSE: BlockType = BlockType {
     build: build_pulse,
 };
 
-/// A pulse train; the mode `on` is set by `update_mode` only.
+/// A pulse train; the mode `on` is set by `take_breakpoint` only.
 #[derive(Clone, Debug)]
 pub struct Pulse {
     pub amplitude: f64,
@@ -407,8 +407,8 @@ impl Pulse {
         self.delay + k * self.period + self.width * self.period
     }
 
-    /// Is the pulse on at `t`? Uses the same edge formulas as [`Block::breakpoints`], so at an
-    /// edge it gives the right-side value exactly.
+    /// Is the pulse on at `t`? Uses the same edge formulas as [`Block::next_breakpoint`], so at
+    /// an edge it gives the right-side value exactly.
     pub fn is_on_at(&self, t: f64) -> bool {
         if t < self.delay {
             return false;
@@ -445,39 +445,29 @@ impl Block for Pulse {
     fn output(&self, _t: f64, _x: &[f64], _u: &[f64], y: &mut [f64]) {
         y[0] = if self.on { self.amplitude } else { 0.0 };
     }
-    fn update_mode(&mut self, t: f64, _x: &mut [f64], _u: &[f64]) -> bool {
-        let on = self.is_on_at(t);
-        let changed = on != self.on;
-        self.on = on;
-        changed
+    fn take_breakpoint(&mut self, at: f64) -> bool {
+        let on = self.is_on_at(at);
+        std::mem::replace(&mut self.on, on) != on
     }
-    fn breakpoints(&self, start: f64, stop: f64, out: &mut Vec<f64>) {
-        if !(start.is_finite() && stop.is_finite()) || stop < start {
-            return;
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
+        if after.is_nan() {
+            return None;
         }
-        let first = ((start - self.delay) / self.period).floor() - 1.0;
-        let mut k = first.max(0.0);
-        // One more than the engine accepts is enough for it to report the block.
-        let limit = out.len() + MAX_BREAKPOINTS_PER_BLOCK + 1;
-        while out.len() < limit {
-            let rise = self.rise(k);
-            if rise > stop {
-                break;
-            }
-            if rise >= start {
-                out.push(rise);
-            }
-            let fall = self.fall(k);
-            if fall >= start && fall <= stop {
-                out.push(fall);
-            }
-            if k + 1.0 == k {
-                // The pulse index is past 2^53: the edges cannot be told apart any more.
-                out.resize(limit, rise);
-                break;
-            }
+        // The pulse whose rise is the last at or before `after` (0 before the first rise),
+        // correcting the rounding of the division as `is_on_at` does.
+        let mut k = ((after - self.delay) / self.period).floor().max(0.0);
+        if k > 0.0 && self.rise(k) > after {
+            k -= 1.0;
+        }
+        if self.rise(k + 1.0) <= after {
             k += 1.0;
         }
+        // Past 2^53 pulses the edges cannot be told apart: the engine reports a next time that
+        // does not come after `after`.
+        [self.rise(k), self.fall(k)]
+            .into_iter()
+            .find(|&edge| edge > after)
+            .or(Some(self.rise(k + 1.0)))
     }
     fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
         Some(source_model())
@@ -679,28 +669,33 @@ mod tests {
     #[test]
     fn step_uses_mode_not_time_comparison() {
         let mut s = Step::new(2.0, -1.0, 3.0);
-        assert!(!s.update_mode(0.0, &mut [], &[]));
+        assert!(!s.take_breakpoint(0.0));
         assert_eq!(out(&s, 1.0), -1.0);
         // End of the step that ends at the breakpoint: still the left value.
         assert_eq!(out(&s, 2.0), -1.0);
-        assert!(s.update_mode(2.0, &mut [], &[]));
+        assert_eq!(s.next_breakpoint(0.0), Some(2.0));
+        assert!(s.take_breakpoint(2.0));
         assert!(s.switched());
         assert_eq!(out(&s, 2.0), 3.0);
         assert_eq!(out(&s, 5.0), 3.0);
-        let mut bp = Vec::new();
-        s.breakpoints(0.0, 10.0, &mut bp);
-        assert_eq!(bp, vec![2.0]);
-        bp.clear();
-        s.breakpoints(3.0, 10.0, &mut bp);
-        assert!(bp.is_empty());
+        assert_eq!(s.next_breakpoint(2.0), None);
+        // A landing a few ulps early has no say: the mode follows the queued time only, and
+        // update_mode (every landing's mode sweep) leaves it alone.
+        assert!(!s.update_mode(2.0f64.next_down(), &mut [], &[]));
+        assert!(s.switched());
+        // A step before the start is switched from the start on.
+        let mut early = Step::new(-1.0, 0.0, 1.0);
+        assert!(early.take_breakpoint(0.0));
+        assert_eq!(early.next_breakpoint(0.0), None);
     }
 
     #[test]
     fn ramp_values() {
         let mut r = Ramp::new(2.0, 1.0, 0.5);
-        r.update_mode(0.0, &mut [], &[]);
+        r.take_breakpoint(0.0);
         assert_eq!(out(&r, 0.7), 0.5);
-        r.update_mode(1.0, &mut [], &[]);
+        assert_eq!(r.next_breakpoint(0.0), Some(1.0));
+        r.take_breakpoint(1.0);
         assert_eq!(out(&r, 1.0), 0.5);
         assert_eq!(out(&r, 3.0), 0.5 + 2.0 * 2.0);
     }
@@ -717,20 +712,34 @@ mod tests {
         assert!((out(&s, t) - (1.0 + 2.0 * (0.9_f64 + 0.5).sin())).abs() < 1e-15);
     }
 
+    /// The edges from `start` on, as the engine asks for them, up to `stop`.
+    fn edges(p: &Pulse, start: f64, stop: f64) -> Vec<f64> {
+        let mut bp = Vec::new();
+        let mut after = start;
+        while let Some(t) = p.next_breakpoint(after) {
+            if t > stop {
+                break;
+            }
+            assert!(t > after, "{t} after {after}");
+            bp.push(t);
+            after = t;
+        }
+        bp
+    }
+
     #[test]
     fn pulse_edges_and_modes() {
         let mut p = Pulse::new(2.0, 0.3, 0.25, 0.1).unwrap();
-        let mut bp = Vec::new();
-        p.breakpoints(0.0, 1.0, &mut bp);
+        let bp = edges(&p, 0.0, 1.0);
         // rises at 0.1, 0.4, 0.7, 1.0; falls at 0.175, 0.475, 0.775.
         let expect = [0.1, 0.175, 0.4, 0.475, 0.7, 0.775, 1.0];
         assert_eq!(bp.len(), expect.len(), "{bp:?}");
         for (a, e) in bp.iter().zip(expect) {
             assert!((a - e).abs() < 1e-12, "{bp:?}");
         }
-        // At every breakpoint update_mode gives the right-side value.
+        // At every edge take_breakpoint gives the right-side value.
         for (i, &t) in bp.iter().enumerate() {
-            p.update_mode(t, &mut [], &[]);
+            p.take_breakpoint(t);
             let rising = i % 2 == 0;
             assert_eq!(p.on(), rising, "at {t}");
             assert_eq!(out(&p, t), if rising { 2.0 } else { 0.0 });
@@ -743,39 +752,33 @@ mod tests {
     #[test]
     fn pulse_edges_exact_over_many_periods() {
         let p = Pulse::new(1.0, 0.1, 0.5, 0.0).unwrap();
-        let mut bp = Vec::new();
-        p.breakpoints(0.0, 100.0, &mut bp);
-        assert_eq!(bp.len(), 2001);
+        // From the start: the rise at 0 is the start's own mode, then 2000 edges up to 100.
+        let bp = edges(&p, 0.0, 100.0);
+        assert_eq!(bp.len(), 2000);
         for (i, &t) in bp.iter().enumerate() {
-            assert_eq!(p.is_on_at(t), i % 2 == 0, "edge {i} at {t}");
+            assert_eq!(p.is_on_at(t), i % 2 == 1, "edge {i} at {t}");
         }
         // A window that starts mid-train.
-        bp.clear();
-        p.breakpoints(50.02, 50.31, &mut bp);
+        let bp = edges(&p, 50.02, 50.31);
         let expect = [50.05, 50.1, 50.15, 50.2, 50.25, 50.3];
         assert_eq!(bp.len(), expect.len(), "{bp:?}");
         for (a, e) in bp.iter().zip(expect) {
             assert!((a - e).abs() < 1e-9);
         }
+        // Just before an edge and exactly on it.
+        let e = p.rise(500.0);
+        assert_eq!(p.next_breakpoint(e.next_down()), Some(e));
+        assert_eq!(p.next_breakpoint(e), Some(p.fall(500.0)));
     }
 
     #[test]
-    fn pulse_edges_are_bounded() {
-        // A period far below the horizon used to enumerate 1e300 edges at compile time.
-        for (period, delay, start, stop) in [
-            (1e-300, 0.0, 0.0, 1.0),
-            (1.0, 0.0, 0.0, 1e300),
-            (1.0, 0.0, 1e20, 1e30),
-        ] {
-            let p = Pulse::new(1.0, period, 0.5, delay).unwrap();
-            let mut bp = Vec::new();
-            p.breakpoints(start, stop, &mut bp);
-            assert!(
-                (MAX_BREAKPOINTS_PER_BLOCK + 1..=MAX_BREAKPOINTS_PER_BLOCK + 2).contains(&bp.len()),
-                "period {period} over [{start}, {stop}]: {} edges",
-                bp.len()
-            );
-        }
+    fn pulse_edges_past_2_53_do_not_advance() {
+        // Edges that f64 cannot tell apart any more: the next time is not after `after`, which
+        // the engine reports instead of looping.
+        let p = Pulse::new(1.0, 1.0, 0.5, 0.0).unwrap();
+        let after = 2f64.powi(60);
+        let next = p.next_breakpoint(after).unwrap();
+        assert!(next <= after);
     }
 
     #[test]

@@ -117,13 +117,12 @@ fn defaults_as_documented() {
     let mut y = [0.0];
     // step: time 1, initial 0, final 1.
     let mut b = build("step", &[]).unwrap();
-    let mut bp = Vec::new();
-    b.breakpoints(0.0, 10.0, &mut bp);
-    assert_eq!(bp, vec![1.0]);
-    b.update_mode(0.5, &mut [], &[]);
+    assert_eq!(b.next_breakpoint(0.0), Some(1.0));
+    assert_eq!(b.next_breakpoint(1.0), None);
+    b.take_breakpoint(0.0);
     b.output(0.5, &[], &[], &mut y);
     assert_eq!(y, [0.0]);
-    b.update_mode(1.0, &mut [], &[]);
+    b.take_breakpoint(1.0);
     b.output(1.0, &[], &[], &mut y);
     assert_eq!(y, [1.0]);
     // sum: "++".
@@ -140,7 +139,7 @@ fn defaults_as_documented() {
     assert_eq!(y, [0.5f64.sin()]);
     // ramp: slope 1 from 0.
     let mut b = build("ramp", &[]).unwrap();
-    b.update_mode(0.0, &mut [], &[]);
+    b.take_breakpoint(0.0);
     b.output(2.5, &[], &[], &mut y);
     assert_eq!(y, [2.5]);
     // clock.

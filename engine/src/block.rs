@@ -2,7 +2,7 @@
 //!
 //! The engine knows no concrete block. It sees `dyn Block` and asks it about itself: its ports,
 //! its states, its outputs and derivatives, where it has corners (zero crossings), which times it
-//! knows in advance (breakpoints), what it does at sample hits, and its linear model.
+//! knows in advance (breakpoints, asked for one at a time), what it does at sample hits, and its linear model.
 //!
 //! # Calling conventions
 //!
@@ -181,9 +181,24 @@ pub trait Block: Send {
         false
     }
 
-    /// Times in `[start, stop]` at which this block's output has a corner or jump known in
-    /// advance (a step's switching time). Appended to `out`.
-    fn breakpoints(&self, _start: f64, _stop: f64, _out: &mut Vec<f64>) {}
+    /// The first time strictly after `after` at which this block's output has a corner or a
+    /// jump known in advance (a step's switching time, a pulse's next edge), or `None`. The
+    /// engine asks lazily, one time ahead, so a train of any length costs one queue entry; the
+    /// times must increase by more than the run's time resolution (the engine reports the
+    /// block otherwise).
+    fn next_breakpoint(&self, _after: f64) -> Option<f64> {
+        None
+    }
+
+    /// Take the mode that holds from `at` on, `at` being the start time or a time
+    /// [`Block::next_breakpoint`] returned. The engine calls it at the landing that time falls
+    /// in, which may lie a few ulps from `at` (0.1 + 0.7 is 0.7999999999999999 in f64, and a
+    /// landing serves every cause within the loop's "same time"): decide from `at`, never from
+    /// the landing time. Returns true when the mode changed. A block whose mode is a function
+    /// of time alone switches only here, not in [`Block::update_mode`].
+    fn take_breakpoint(&mut self, _at: f64) -> bool {
+        false
+    }
 
     /// The sample time of a discrete part (zero-order hold, noise, hardware), if any.
     fn sample_time(&self) -> Option<SampleTime> {

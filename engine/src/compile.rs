@@ -1,6 +1,7 @@
 //! Compile: a loaded [`Diagram`] -> a [`Model`] the run loop can execute without any name
 //! lookup: flat signal and state arrays, per-block offsets, the execution order, the transport
-//! delays, the sample times and the breakpoints known in advance.
+//! delays and the sample times (the breakpoints known in advance the run asks each block for,
+//! one at a time).
 //!
 //! The graph checks happen here: algebraic loops are the strongly connected components of the
 //! direct-feedthrough graph (petgraph's Tarjan), reported with the blocks on one cycle.
@@ -17,11 +18,6 @@ use crate::load::{self, Diagram, SignalRef};
 use crate::options::SimOptions;
 use crate::registry::Registry;
 use crate::spec::PlotSpec;
-
-/// The most breakpoints one block may declare in advance over `[start, stop]`; a block that
-/// would declare more (a pulse train with a period far below the horizon) is an error, and a
-/// block may stop enumerating once it has pushed one more than this.
-pub const MAX_BREAKPOINTS_PER_BLOCK: usize = 1 << 21;
 
 /// What the run loop needs to know about a transport delay.
 #[derive(Clone, Debug)]
@@ -76,9 +72,6 @@ pub struct Model {
     pub discrete: Vec<(usize, SampleTime)>,
     /// For each block: the delays its output reaches without passing through another delay.
     pub downstream_delays: Vec<Vec<usize>>,
-    /// Breakpoints known in advance, with the block that declared each (sorted, in
-    /// `[start, stop]`).
-    pub source_breakpoints: Vec<(f64, usize)>,
     /// Recorded signals: (column name, signal index).
     pub record: Vec<(String, usize)>,
     /// Every name a signal answers to -> signal index.
@@ -295,12 +288,10 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         .map(|n| graph[n])
         .collect();
 
-    // Delays, sample times, breakpoints.
+    // Delays and sample times.
     let mut delays = Vec::new();
     let mut delay_of = vec![None; nb];
     let mut discrete = Vec::new();
-    let mut source_breakpoints = Vec::new();
-    let mut scratch = Vec::new();
     for (b, leaf) in diagram.blocks.iter().enumerate() {
         if let Some(d) = leaf.block.transport_delay() {
             if !(d.delay >= 0.0 && d.delay.is_finite()) {
@@ -362,27 +353,25 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
             }
             discrete.push((b, ts));
         }
-        scratch.clear();
-        leaf.block
-            .breakpoints(options.start, options.stop, &mut scratch);
-        if scratch.len() > MAX_BREAKPOINTS_PER_BLOCK {
-            return Err(Error::Block {
-                at: leaf.at.clone(),
-                block: leaf.path.clone(),
-                param: None,
-                message: format!(
-                    "more than {MAX_BREAKPOINTS_PER_BLOCK} switching times over [{:?}, {:?}]: its period is too small for the horizon",
-                    options.start, options.stop
-                ),
-            });
-        }
-        for &t in &scratch {
-            if t.is_finite() && t >= options.start && t <= options.stop {
-                source_breakpoints.push((t, b));
+        // Switching times closer than the run's time resolution cannot be landed on one by one
+        // (the run asks for them lazily; a periodic source shows it in its first two).
+        let in_run = |t: &f64| *t <= options.stop;
+        if let Some(first) = leaf.block.next_breakpoint(options.start).filter(in_run) {
+            if let Some(second) = leaf.block.next_breakpoint(first).filter(in_run) {
+                let resolution = 1e-12 * options.stop.abs().max(options.start.abs()).max(1.0);
+                if !(second - first >= resolution) {
+                    return Err(Error::Block {
+                        at: leaf.at.clone(),
+                        block: leaf.path.clone(),
+                        param: None,
+                        message: format!(
+                            "switching times {first:?} and {second:?} are closer than the time resolution of this run ({resolution:e}): its period is too small for the horizon"
+                        ),
+                    });
+                }
             }
         }
     }
-    source_breakpoints.sort_by(|a, b| a.0.total_cmp(&b.0));
 
     // Which delays each block's output reaches, stopping at delays.
     let mut consumers: Vec<Vec<usize>> = vec![Vec::new(); nb];
@@ -450,7 +439,6 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         delay_of,
         discrete,
         downstream_delays,
-        source_breakpoints,
         record,
         signal_names,
         signal_owner,

@@ -197,8 +197,9 @@ pub fn operating_point_at(model: &mut Model, t: f64) -> Result<OperatingPoint> {
 }
 
 /// The initial operating point: initial states, the signals at the start time (delays at
-/// their initial outputs), and the block modes settled there exactly as a run starts (sweeps
-/// of `update_mode` in execution order until nothing changes). Sets the modes in the blocks.
+/// their initial outputs), and the block modes settled there exactly as a run starts (every
+/// block's `take_breakpoint(start)`, then sweeps of `update_mode` in execution order until
+/// nothing changes). Sets the modes in the blocks.
 pub fn initial_operating_point(model: &mut Model) -> Result<OperatingPoint> {
     offline(model);
     let t = model.options.start;
@@ -206,6 +207,10 @@ pub fn initial_operating_point(model: &mut Model) -> Result<OperatingPoint> {
     for b in 0..model.blocks.len() {
         let (s0, s1) = (model.state_offset[b], model.state_offset[b + 1]);
         model.blocks[b].initial_state(&mut x[s0..s1]);
+    }
+    // Sources take their mode from the start on, as a run starts.
+    for block in model.blocks.iter_mut() {
+        block.take_breakpoint(t);
     }
     let mut inbuf: Vec<f64> = Vec::new();
     let mut sys = System::new(model);

@@ -62,8 +62,10 @@ pub struct SimOptions {
     pub step: Option<f64>,
     /// Record on this uniform grid (from dense output) instead of at every accepted step.
     pub output_step: Option<f64>,
-    /// How many transport delays a breakpoint is carried through (t0 + D1 + ... + Dk, k <= depth).
-    pub delay_breakpoint_depth: usize,
+    /// Zero-crossing functions are checked at the end and the quarter points of every step
+    /// (the points the delay histories use), and also at least this often inside a step when
+    /// given: two crossings closer than the spacing of these points can be missed.
+    pub zero_crossing_interval: Option<f64>,
     /// A budget of solver steps, accepted and rejected (default: none). Bounds any run.
     pub max_steps: Option<u64>,
 }
@@ -81,7 +83,7 @@ impl Default for SimOptions {
             initial_step: None,
             step: None,
             output_step: None,
-            delay_breakpoint_depth: 4,
+            zero_crossing_interval: None,
             max_steps: None,
         }
     }
@@ -145,16 +147,8 @@ impl SimOptions {
         options.initial_step = number("initial_step", &spec.initial_step)?;
         options.step = number("step", &spec.step)?;
         options.output_step = number("output_step", &spec.output_step)?;
-        if let Some(depth) = number("delay_breakpoint_depth", &spec.delay_breakpoint_depth)? {
-            if !(0.0..=16.0).contains(&depth) || depth.fract() != 0.0 {
-                return Err(Error::Option {
-                    at: at("delay_breakpoint_depth"),
-                    option: "delay_breakpoint_depth".into(),
-                    message: format!("must be a whole number from 0 to 16, got {depth}"),
-                });
-            }
-            options.delay_breakpoint_depth = depth as usize;
-        }
+        options.zero_crossing_interval =
+            number("zero_crossing_interval", &spec.zero_crossing_interval)?;
         if let Some(steps) = number("max_steps", &spec.max_steps)? {
             if !((1.0..=9e15).contains(&steps) && steps.fract() == 0.0) {
                 return Err(Error::Option {
@@ -219,6 +213,7 @@ impl SimOptions {
             ("initial_step", self.initial_step),
             ("step", self.step),
             ("output_step", self.output_step),
+            ("zero_crossing_interval", self.zero_crossing_interval),
         ] {
             if let Some(v) = v {
                 if !(v > 0.0 && v.is_finite()) {
@@ -244,6 +239,17 @@ impl SimOptions {
                     "output_step",
                     format!(
                         "{out} gives more than 1e9 rows over [{}, {}]",
+                        self.start, self.stop
+                    ),
+                ));
+            }
+        }
+        if let Some(interval) = self.zero_crossing_interval {
+            if span / interval > 1e9 {
+                return Err((
+                    "zero_crossing_interval",
+                    format!(
+                        "{interval} checks zero crossings at more than 1e9 points over [{}, {}]",
                         self.start, self.stop
                     ),
                 ));

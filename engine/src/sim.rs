@@ -1,20 +1,35 @@
 //! The run loop: integrate a compiled [`Model`] from `start` to `stop`.
 //!
 //! One loop serves every solver. Each step:
-//! 1. limits `h` by the next breakpoint (source switch, sample hit, image of either through
-//!    transport delays), by `max_step` and by the smallest positive delay (so a delay's output
-//!    is always read from stored history, never extrapolated);
+//! 1. limits `h` by the next landing (a queued source switch or delayed image, a sample hit,
+//!    `stop`), by `max_step` and by the smallest positive delay (so a delay's output is always
+//!    read from stored history, never extrapolated);
 //! 2. takes a trial step with the block modes frozen (so the right-hand side is smooth);
 //!    for `dopri5` rejects and shrinks on the error estimate, which covers the states and the
 //!    interpolation error of each delay's history;
-//! 3. checks the zero-crossing functions; if one changed sign it locates the earliest
-//!    crossing with the dense output (secant with bisection safeguard, to 1e-13 relative),
-//!    ends the step there, lets the blocks switch modes, and restarts;
-//! 4. appends each delay's input over the step to its history, records rows, handles
-//!    breakpoints and sample hits (modes, discrete updates), and checks every signal is finite.
+//! 3. checks the zero-crossing functions at the step's quarter points and end (and more often
+//!    with `zero_crossing_interval`); at the first sign change it locates the crossing on the
+//!    dense output (secant with bisection safeguard, to 1e-13 relative), takes a real step to
+//!    it (so the states keep the solver's order), lets the blocks switch modes, and restarts;
+//! 4. appends each delay's input over the step to its history, records rows, handles the
+//!    landing (every queued cause in its window, sample hits, modes, discrete updates, the next
+//!    images), and checks every signal is finite.
+//!
+//! # Landings carry their causes
+//!
+//! The queue holds `(time, cause)`: a block's declared switching time (`Cause::Switch`) or the
+//! image of a jump through a delay (`Cause::Image`). A landing at `t` applies every entry up to
+//! `t + time_eps(t)`, whatever the block order: a switch calls the block's `take_breakpoint`
+//! with the time the block declared, never the landing time, so coincident causes a few ulps
+//! apart cannot lose a switch. Each source has one entry queued (its next switching time is
+//! asked for when one is applied), and a jump's images are generated lazily: when a landing
+//! applies the jumps of some blocks, the delays downstream of them get one image each, and
+//! those images, once landed, give the next ones. So chains and loops of delays of any depth are
+//! followed to `stop` while the queue stays the size of one delay span's worth of jumps.
+//! `stop` absorbs every landing within its window.
 //!
 //! Nothing in the loop allocates once the buffers are sized (the delay histories and the
-//! breakpoint queue grow to their working size and stay there) and nothing looks up a name.
+//! queue grow to their working size and stay there) and nothing looks up a name.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -50,6 +65,9 @@ pub struct RunStats {
     pub rows: usize,
     /// Largest number of segments any delay history held at once.
     pub max_history_segments: usize,
+    /// Largest number of entries the landing queue held at once (switching times and delayed
+    /// images waiting to be landed on).
+    pub max_pending_breakpoints: usize,
 }
 
 /// What the run calls back while it goes: real-time pacing, a stop request (Ctrl-C).
@@ -68,13 +86,33 @@ pub trait RunHook {
 /// The recorded blocks and every block they read through direct feedthrough, transitively, in
 /// execution order. A block outside it cannot change a recorded value at the same time point.
 fn record_cone(model: &Model) -> Vec<usize> {
-    let nb = model.blocks.len();
-    let mut needed = vec![false; nb];
-    let mut stack: Vec<usize> = model
+    let roots: Vec<usize> = model
         .record
         .iter()
         .map(|&(_, s)| model.signal_owner[s].0)
         .collect();
+    cone(model, roots)
+}
+
+/// What the zero-crossing functions read at one time point: the blocks that drive any input of
+/// a block with zero crossings (a function may read an input its outputs do not), and their
+/// direct-feedthrough ancestors, in execution order.
+fn zero_crossing_cone(model: &Model) -> Vec<usize> {
+    let mut roots = Vec::new();
+    for &b in &model.with_zc {
+        roots.push(b);
+        for k in model.input_offset[b]..model.input_offset[b + 1] {
+            roots.push(model.signal_owner[model.input_signal[k]].0);
+        }
+    }
+    cone(model, roots)
+}
+
+/// `roots` and every block they read through direct feedthrough, transitively, in execution
+/// order.
+fn cone(model: &Model, mut stack: Vec<usize>) -> Vec<usize> {
+    let nb = model.blocks.len();
+    let mut needed = vec![false; nb];
     while let Some(b) = stack.pop() {
         if std::mem::replace(&mut needed[b], true) {
             continue;
@@ -95,7 +133,16 @@ fn record_cone(model: &Model) -> Vec<usize> {
     model.order.iter().copied().filter(|&b| needed[b]).collect()
 }
 
-/// f64 with a total order, for the breakpoint queue.
+/// Why the run loop must land at a time: what the landing applies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Cause {
+    /// A switching time block `.0` declared (`Block::next_breakpoint`).
+    Switch(u32),
+    /// The image of a jump through delay `.0`: its output jumps here.
+    Image(u32),
+}
+
+/// f64 with a total order, for the landing queue.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Time(f64);
 impl Eq for Time {}
@@ -357,10 +404,21 @@ struct Run<'m, 'h> {
     /// The largest |input| each delay has seen in accepted steps (its error scale).
     delay_peak: Vec<f64>,
     max_step: f64,
-    breakpoints: BinaryHeap<Reverse<Time>>,
+    /// Switching times and delayed images to land on, with their causes.
+    queue: BinaryHeap<Reverse<(Time, Cause)>>,
+    /// `stop` and the landings it absorbs: anything queued beyond this is never landed.
+    stop_window: f64,
     sample_counts: Vec<u64>,
-    /// Blocks that caused the breakpoint or event being handled (for delayed images).
+    /// Blocks whose output may jump at the time point being handled (their switch, sample hit,
+    /// zero crossing or delayed image landed there): their downstream delays get images.
     origins: Vec<usize>,
+    /// `is_origin[b]`: `b` is in `origins` already (each block gives its images once).
+    is_origin: Vec<bool>,
+    /// The landing time each delay's image was last queued from (one image per delay and time).
+    image_queued_from: Vec<f64>,
+    /// Zero-crossing functions at one interior point of a step, and the blocks they read.
+    z_point: Vec<f64>,
+    zero_crossing_cone: Vec<usize>,
     row: Vec<f64>,
     /// The blocks a recorded signal depends on within one time point (the recorded blocks and
     /// their direct-feedthrough ancestors), in execution order: what a row on the output grid
@@ -369,10 +427,6 @@ struct Run<'m, 'h> {
     next_output: u64,
     output_count: u64,
 }
-
-/// A cap on queued delayed breakpoints, so a fast sample time through long delay chains
-/// cannot grow the queue without bound.
-const MAX_QUEUED_BREAKPOINTS: usize = 1 << 20;
 
 impl<'m, 'h> Run<'m, 'h> {
     fn new(
@@ -404,6 +458,9 @@ impl<'m, 'h> Run<'m, 'h> {
         let nrec = model.record.len();
         let ndisc = model.discrete.len();
         let cone = record_cone(model);
+        let zc_cone = zero_crossing_cone(model);
+        let nb = model.blocks.len();
+        let stop_window = opts.stop + time_eps(opts.stop);
         let sys = System::new(model);
         Run {
             signals_end: vec![0.0; sys.signals.len()],
@@ -419,9 +476,14 @@ impl<'m, 'h> Run<'m, 'h> {
             delay_points: vec![[0.0; SEGMENT_POINTS]; nd],
             delay_peak: vec![0.0; nd],
             max_step,
-            breakpoints: BinaryHeap::new(),
+            queue: BinaryHeap::new(),
+            stop_window,
             sample_counts: vec![0; ndisc],
-            origins: Vec::new(),
+            origins: Vec::with_capacity(nb),
+            is_origin: vec![false; nb],
+            image_queued_from: vec![f64::NAN; nd],
+            z_point: vec![0.0; nz],
+            zero_crossing_cone: zc_cone,
             row: vec![0.0; nrec],
             record_cone: cone,
             next_output: 0,
@@ -446,23 +508,18 @@ impl<'m, 'h> Run<'m, 'h> {
             );
             self.sys.model.blocks[b].initial_state(&mut self.x[s0..s1]);
         }
-        // Breakpoints known in advance, with their images through the delays.
-        let sources = self.model().source_breakpoints.clone();
-        for (t, b) in sources {
-            self.push_breakpoint(t, b, true);
+        // Every block takes its mode from the start on and queues its first switching time
+        // after it.
+        let start = self.opts.start;
+        for b in 0..self.sys.model.blocks.len() {
+            self.sys.model.blocks[b].take_breakpoint(start);
+            self.queue_next_switch(b, start)?;
         }
         // A delay's output switches from its initial value to its history at start + D: a
-        // corner (or a jump) there, carried on through the delays downstream of it.
-        let start = self.opts.start;
+        // corner (or a jump) there, carried on through the delays downstream of it once landed.
         for d in 0..self.sys.model.delays.len() {
-            let (delay, block) = (
-                self.sys.model.delays[d].delay,
-                self.sys.model.delays[d].block,
-            );
-            if delay > 0.0 && start + delay <= self.opts.stop {
-                self.breakpoints.push(Reverse(Time(start + delay)));
-                let depth = self.opts.delay_breakpoint_depth.saturating_sub(1);
-                self.push_images(start + delay, block, depth);
+            if self.sys.model.delays[d].delay > 0.0 {
+                self.queue_image(d, start);
             }
         }
         self.t = start;
@@ -482,48 +539,107 @@ impl<'m, 'h> Run<'m, 'h> {
         Ok(self.stats.clone())
     }
 
-    /// Queue `t` (if `include_self`) and its images through the delays downstream of `origin`.
-    fn push_breakpoint(&mut self, t: f64, origin: usize, include_self: bool) {
-        if include_self {
-            self.breakpoints.push(Reverse(Time(t)));
+    /// Queue block `b`'s first switching time after `after` (`after` itself is applied), if
+    /// it comes before stop. A time that does not come after `after` (a pulse past 2^53
+    /// periods) is an error, not a loop.
+    fn queue_next_switch(&mut self, b: usize, after: f64) -> Result<()> {
+        let Some(next) = self.sys.model.blocks[b].next_breakpoint(after) else {
+            return Ok(());
+        };
+        if !(next > after) {
+            return Err(Error::Runtime {
+                t: after,
+                block: self.sys.model.info[b].path.clone(),
+                message: format!(
+                    "its next switching time after {after:?} is {next:?}: its switching times do not advance (a period too small for this time)"
+                ),
+            });
         }
-        let depth = self.opts.delay_breakpoint_depth;
-        self.push_images(t, origin, depth);
+        if next <= self.stop_window {
+            self.queue
+                .push(Reverse((Time(next), Cause::Switch(b as u32))));
+            self.note_queue_length();
+        }
+        Ok(())
     }
 
-    fn push_images(&mut self, t: f64, origin: usize, depth: usize) {
-        if depth == 0 || self.breakpoints.len() >= MAX_QUEUED_BREAKPOINTS {
+    /// Queue the image at `t + D` of a jump at `t` in delay `d`'s input, once per landing.
+    fn queue_image(&mut self, d: usize, t: f64) {
+        if self.image_queued_from[d] == t {
             return;
         }
-        let downstream = &self.sys.model.downstream_delays[origin];
-        for k in 0..downstream.len() {
-            let d = self.sys.model.downstream_delays[origin][k];
-            let info = &self.sys.model.delays[d];
-            let image = t + info.delay;
-            let block = info.block;
-            if image <= self.opts.stop {
-                self.breakpoints.push(Reverse(Time(image)));
-                self.push_images(image, block, depth - 1);
-            }
+        self.image_queued_from[d] = t;
+        let image = t + self.sys.model.delays[d].delay;
+        if image <= self.stop_window {
+            self.queue
+                .push(Reverse((Time(image), Cause::Image(d as u32))));
+            self.note_queue_length();
         }
     }
 
-    /// The next time the solver must land on: a queued breakpoint, a sample hit, or stop.
-    fn next_landing(&mut self) -> f64 {
-        let eps = time_eps(self.t);
-        while let Some(Reverse(Time(b))) = self.breakpoints.peek() {
-            if *b <= self.t + eps {
-                self.breakpoints.pop();
-            } else {
+    fn note_queue_length(&mut self) {
+        self.stats.max_pending_breakpoints =
+            self.stats.max_pending_breakpoints.max(self.queue.len());
+    }
+
+    /// Block `b`'s output may jump at the time point being handled.
+    fn mark_origin(&mut self, b: usize) {
+        if !std::mem::replace(&mut self.is_origin[b], true) {
+            self.origins.push(b);
+        }
+    }
+
+    /// Apply every queued cause whose time lies in the window of the landing at `t`: switch the
+    /// sources at the times they declared (and queue their next ones), and mark the blocks
+    /// whose output jumps here.
+    fn apply_landed(&mut self, t: f64) -> Result<()> {
+        let window = t + time_eps(t);
+        while let Some(&Reverse((Time(at), cause))) = self.queue.peek() {
+            if at > window {
                 break;
             }
+            self.queue.pop();
+            match cause {
+                Cause::Switch(b) => {
+                    let b = b as usize;
+                    self.sys.model.blocks[b].take_breakpoint(at);
+                    self.mark_origin(b);
+                    self.queue_next_switch(b, at)?;
+                    if let Some(&Reverse((Time(next), Cause::Switch(c)))) = self.queue.peek() {
+                        if c as usize == b && next <= window {
+                            return Err(Error::Runtime {
+                                t,
+                                block: self.sys.model.info[b].path.clone(),
+                                message: format!(
+                                    "two of its switching times ({at:?} and {next:?}) lie within the time resolution of this run at this time ({:e}): its period is too small for the horizon",
+                                    time_eps(t)
+                                ),
+                            });
+                        }
+                    }
+                }
+                Cause::Image(d) => {
+                    let b = self.sys.model.delays[d as usize].block;
+                    self.mark_origin(b);
+                }
+            }
         }
-        let mut next = self.opts.stop;
-        if let Some(Reverse(Time(b))) = self.breakpoints.peek() {
-            next = next.min(*b);
+        Ok(())
+    }
+
+    /// The next time the solver must land on: a queued switch or image, a sample hit, or stop
+    /// (which absorbs a landing within its window, rather than leave a step of a few ulps).
+    fn next_landing(&mut self) -> f64 {
+        let stop = self.opts.stop;
+        let mut next = stop;
+        if let Some(Reverse((Time(at), _))) = self.queue.peek() {
+            next = next.min(*at);
         }
         for k in 0..self.sys.model.discrete.len() {
             next = next.min(self.sample_time(k));
+        }
+        if stop - next <= time_eps(stop) {
+            next = stop;
         }
         next
     }
@@ -536,6 +652,7 @@ impl<'m, 'h> Run<'m, 'h> {
     /// Everything that happens at a time the solver lands on: modes, sample hits, images of
     /// the switches through the delays, a row. The signals are left at `t` from the right.
     fn handle_time_point(&mut self, t: f64, recorder: &mut dyn Recorder) -> Result<()> {
+        self.apply_landed(t)?;
         self.settle_modes(t)?;
         let eps = time_eps(t);
         let mut hit_any = false;
@@ -562,15 +679,21 @@ impl<'m, 'h> Run<'m, 'h> {
                     message: e.0,
                 })?;
                 self.sample_counts[k] += 1;
-                self.origins.push(b);
+                self.mark_origin(b);
             }
         }
         if hit_any {
             self.settle_modes(t)?;
         }
+        // The jumps of this time point reach the delays downstream of their blocks: one image
+        // each, which gives the next ones when it is landed.
         let origins = std::mem::take(&mut self.origins);
         for &b in &origins {
-            self.push_breakpoint(t, b, false);
+            self.is_origin[b] = false;
+            for k in 0..self.sys.model.downstream_delays[b].len() {
+                let d = self.sys.model.downstream_delays[b][k];
+                self.queue_image(d, t);
+            }
         }
         self.origins = origins;
         self.origins.clear();
@@ -739,7 +862,7 @@ impl<'m, 'h> Run<'m, 'h> {
                 hh = 0.5 * dist;
             }
             let t1 = if landing { landing_at } else { t + hh };
-            let h_step = t1 - t;
+            let mut h_step = t1 - t;
             if h_step <= 0.0 {
                 return Err(Error::Numerical {
                     t,
@@ -846,7 +969,8 @@ impl<'m, 'h> Run<'m, 'h> {
                 continue;
             }
 
-            // Zero crossings at the trial end.
+            // Zero crossings at the trial end and at its interior points: the first sign
+            // change is located.
             let mut theta_end = 1.0;
             let mut event = false;
             if nz > 0 {
@@ -855,8 +979,11 @@ impl<'m, 'h> Run<'m, 'h> {
                 self.sys.zero_crossings(t1, &x1, &mut z1);
                 self.x1 = x1;
                 self.z1 = z1;
-                if (0..nz).any(|j| crossed(self.zsign[j], self.z1[j])) {
-                    theta_end = self.locate(stepper, t, h_step)?;
+                self.signals_end.copy_from_slice(&self.sys.signals);
+                let bracket = self.scan_crossings(stepper, t, h_step);
+                self.sys.signals.copy_from_slice(&self.signals_end);
+                if let Some((lo, hi)) = bracket {
+                    theta_end = self.locate(stepper, t, h_step, lo, hi)?;
                     event = true;
                 }
             }
@@ -867,10 +994,19 @@ impl<'m, 'h> Run<'m, 'h> {
                 t1
             };
             if event {
-                stepper.dense(theta_end, &mut self.x1);
-                // Delay points over the shortened step; signals left at its end.
+                // A real step to the crossing rather than the states of the dense output, which
+                // is an order lower: every state, related to the event or not, keeps the
+                // solver's order (issue #12: 168 events of an unrelated `sign` raised another
+                // integrator's error 15-62x when the states came from the interpolant).
+                h_step = t_end - t;
+                let x0 = std::mem::take(&mut self.x);
+                let mut x1 = std::mem::take(&mut self.x1);
+                stepper.step(&mut self.sys, t, h_step, &x0, &mut x1);
+                self.x = x0;
+                self.x1 = x1;
+                // Delay points over the step to the event; signals left at its end.
                 if nd > 0 {
-                    self.fill_delay_points(stepper, t, h_step, theta_end);
+                    self.fill_delay_points(stepper, t, h_step, 1.0);
                 }
                 let x1 = std::mem::take(&mut self.x1);
                 self.sys.outputs(t_end, &x1, Side::Left);
@@ -934,7 +1070,7 @@ impl<'m, 'h> Run<'m, 'h> {
                         let (z0, z1) =
                             (self.sys.model.zc_offset[b], self.sys.model.zc_offset[b + 1]);
                         if (z0..z1).any(|j| crossed(self.zsign[j], self.z1[j])) {
-                            self.origins.push(b);
+                            self.mark_origin(b);
                         }
                     }
                 } else {
@@ -981,11 +1117,65 @@ impl<'m, 'h> Run<'m, 'h> {
         Ok(())
     }
 
-    /// Locate the earliest zero crossing in the trial step `[t, t + h]`; returns θ just past it.
-    fn locate(&mut self, stepper: &dyn Stepper, t: f64, h: f64) -> Result<f64> {
+    /// How many equal parts a step of `h` is checked in for zero crossings: its quarters (the
+    /// points the delay histories use), or more to keep the parts within
+    /// `zero_crossing_interval`.
+    fn zero_crossing_parts(&self, h: f64) -> usize {
+        match self.opts.zero_crossing_interval {
+            Some(interval) => 4 * ((h / (4.0 * interval)).ceil() as usize).max(1),
+            None => 4,
+        }
+    }
+
+    /// The first part `[θ_lo, θ_hi]` of the trial step `[t, t + h]` over which a zero-crossing
+    /// function changed sign, checking the interior points of [`Run::zero_crossing_parts`] in
+    /// order and then the end (whose values `z1` holds). Leaves the values at `θ_lo` in `z0` and
+    /// at `θ_hi` in `z1` (what `locate` starts from). Changes the signals of the blocks the
+    /// functions read.
+    fn scan_crossings(&mut self, stepper: &dyn Stepper, t: f64, h: f64) -> Option<(f64, f64)> {
+        let nz = self.z0.len();
+        let parts = self.zero_crossing_parts(h);
+        let cone = std::mem::take(&mut self.zero_crossing_cone);
+        let mut z = std::mem::take(&mut self.z_point);
+        let mut lo = 0.0;
+        let mut found = None;
+        for j in 1..parts {
+            let theta = j as f64 / parts as f64;
+            let tt = t + theta * h;
+            stepper.dense(theta, &mut self.x_dense);
+            let x = std::mem::take(&mut self.x_dense);
+            self.sys.outputs_of(&cone, tt, &x, Side::Left);
+            self.sys.zero_crossings(tt, &x, &mut z);
+            self.x_dense = x;
+            if (0..nz).any(|k| crossed(self.zsign[k], z[k])) {
+                std::mem::swap(&mut self.z1, &mut z);
+                found = Some((lo, theta));
+                break;
+            }
+            std::mem::swap(&mut self.z0, &mut z);
+            lo = theta;
+        }
+        self.z_point = z;
+        self.zero_crossing_cone = cone;
+        found.or_else(|| {
+            (0..nz)
+                .any(|k| crossed(self.zsign[k], self.z1[k]))
+                .then_some((lo, 1.0))
+        })
+    }
+
+    /// Locate the earliest zero crossing in `[lo, hi]` of the trial step `[t, t + h]`, with the
+    /// values at `lo` in `z0` and at `hi` in `z1`; returns θ just past it.
+    fn locate(
+        &mut self,
+        stepper: &dyn Stepper,
+        t: f64,
+        h: f64,
+        mut lo: f64,
+        mut hi: f64,
+    ) -> Result<f64> {
         let nz = self.z0.len();
         let tol = 1e-13 * t.abs().max(1.0) / h;
-        let (mut lo, mut hi) = (0.0f64, 1.0f64);
         // Values at lo, at hi, and scratch; given back below.
         let mut zlo = std::mem::take(&mut self.z0);
         let mut zhi = std::mem::take(&mut self.z1);

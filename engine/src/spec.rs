@@ -70,8 +70,9 @@ pub struct SimulationSpec {
     pub initial_step: Option<Value>,
     pub step: Option<Value>,
     pub output_step: Option<Value>,
-    /// How many times a breakpoint is carried through transport delays (default 4).
-    pub delay_breakpoint_depth: Option<Value>,
+    /// The largest spacing of the points inside a step at which zero-crossing functions are
+    /// checked (default: none, the step's quarter points only).
+    pub zero_crossing_interval: Option<Value>,
     /// A budget of solver steps (accepted and rejected); the run fails when it is spent.
     pub max_steps: Option<Value>,
 }
