@@ -72,6 +72,9 @@ pub struct Model {
     pub discrete: Vec<(usize, SampleTime)>,
     /// For each block: the delays its output reaches without passing through another delay.
     pub downstream_delays: Vec<Vec<usize>>,
+    /// For each block: the delays of `downstream_delays[b]` it reaches through direct
+    /// feedthrough only (sorted), where a jump of its output arrives still a jump.
+    pub sharp_downstream_delays: Vec<Vec<usize>>,
     /// Recorded signals: (column name, signal index).
     pub record: Vec<(String, usize)>,
     /// Every name a signal answers to -> signal index.
@@ -382,9 +385,23 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
             }
         }
     }
-    let downstream_delays = downstream_delays(&consumers, &|b| {
-        delay_of[b].filter(|&d| delays[d].delay > 0.0)
-    });
+    let positive_delay = |b: usize| delay_of[b].filter(|&d| delays[d].delay > 0.0);
+    let downstream = downstream_delays(&consumers, &positive_delay);
+    // The same through direct-feedthrough inputs only (a positive delay's own input counts: it
+    // is where the path ends). A jump reaches these delays as a jump; every other delay in
+    // `downstream_delays` it reaches through a block without direct feedthrough, which
+    // integrates at least once, so as a corner or smoother.
+    let mut sharp_consumers: Vec<Vec<usize>> = vec![Vec::new(); nb];
+    for (b, leaf) in diagram.blocks.iter().enumerate() {
+        for (i, s) in leaf.inputs.iter().enumerate() {
+            let through = positive_delay(b).is_some()
+                || leaf.ports.feedthrough.get(i).copied().unwrap_or(true);
+            if through && !sharp_consumers[s.block].contains(&b) {
+                sharp_consumers[s.block].push(b);
+            }
+        }
+    }
+    let sharp_downstream = downstream_delays(&sharp_consumers, &positive_delay);
 
     let stateful = order
         .iter()
@@ -438,7 +455,8 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         delays,
         delay_of,
         discrete,
-        downstream_delays,
+        downstream_delays: downstream,
+        sharp_downstream_delays: sharp_downstream,
         record,
         signal_names,
         signal_owner,

@@ -138,9 +138,19 @@ fn cone(model: &Model, mut stack: Vec<usize>) -> Vec<usize> {
 enum Cause {
     /// A switching time block `.0` declared (`Block::next_breakpoint`).
     Switch(u32),
-    /// The image of a jump through delay `.0`: its output jumps here.
-    Image(u32),
+    /// The image of a jump through delay `.0`: its output has a discontinuity of order `.1`
+    /// here (0: a jump, 1: a corner, k: in the k-th derivative).
+    Image(u32, u8),
 }
+
+/// Images of a discontinuity in the 5th derivative or a higher one are not landed on: a delay
+/// history is a quartic per step and dopri5's local error is of fifth order, so a step across
+/// it loses nothing. Each block without direct feedthrough on the way to a delay (an
+/// integrator, a strictly proper transfer function) counts as one order (a lower bound: s^-2
+/// smooths by two), so a jump is followed around a loop through a plant a few times and
+/// through feedthrough-only chains and loops (sums, gains, delays) for as long as it falls
+/// before stop.
+const SMOOTH_ORDER: u8 = 5;
 
 /// f64 with a total order, for the landing queue.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -412,10 +422,13 @@ struct Run<'m, 'h> {
     /// Blocks whose output may jump at the time point being handled (their switch, sample hit,
     /// zero crossing or delayed image landed there): their downstream delays get images.
     origins: Vec<usize>,
-    /// `is_origin[b]`: `b` is in `origins` already (each block gives its images once).
+    /// `is_origin[b]`: `b` is in `origins` already (each block gives its images once), and the
+    /// lowest order of the discontinuities it has there.
     is_origin: Vec<bool>,
-    /// The landing time each delay's image was last queued from (one image per delay and time).
-    image_queued_from: Vec<f64>,
+    origin_order: Vec<u8>,
+    /// The landing time and order each delay's image was last queued from (one image per
+    /// delay and time, of the lowest order).
+    image_queued_from: Vec<(f64, u8)>,
     /// Zero-crossing functions at one interior point of a step, and the blocks they read.
     z_point: Vec<f64>,
     zero_crossing_cone: Vec<usize>,
@@ -481,7 +494,8 @@ impl<'m, 'h> Run<'m, 'h> {
             sample_counts: vec![0; ndisc],
             origins: Vec::with_capacity(nb),
             is_origin: vec![false; nb],
-            image_queued_from: vec![f64::NAN; nd],
+            origin_order: vec![0; nb],
+            image_queued_from: vec![(f64::NAN, 0); nd],
             z_point: vec![0.0; nz],
             zero_crossing_cone: zc_cone,
             row: vec![0.0; nrec],
@@ -519,7 +533,7 @@ impl<'m, 'h> Run<'m, 'h> {
         // corner (or a jump) there, carried on through the delays downstream of it once landed.
         for d in 0..self.sys.model.delays.len() {
             if self.sys.model.delays[d].delay > 0.0 {
-                self.queue_image(d, start);
+                self.queue_image(d, start, 0);
             }
         }
         self.t = start;
@@ -563,16 +577,21 @@ impl<'m, 'h> Run<'m, 'h> {
         Ok(())
     }
 
-    /// Queue the image at `t + D` of a jump at `t` in delay `d`'s input, once per landing.
-    fn queue_image(&mut self, d: usize, t: f64) {
-        if self.image_queued_from[d] == t {
+    /// Queue the image at `t + D` of a discontinuity of `order` at `t` in delay `d`'s input,
+    /// once per landing (of the lowest order), unless it is smooth enough not to matter.
+    fn queue_image(&mut self, d: usize, t: f64, order: u8) {
+        if order >= SMOOTH_ORDER {
             return;
         }
-        self.image_queued_from[d] = t;
+        let (from, queued) = self.image_queued_from[d];
+        if from == t && queued <= order {
+            return;
+        }
+        self.image_queued_from[d] = (t, order);
         let image = t + self.sys.model.delays[d].delay;
         if image <= self.stop_window {
             self.queue
-                .push(Reverse((Time(image), Cause::Image(d as u32))));
+                .push(Reverse((Time(image), Cause::Image(d as u32, order))));
             self.note_queue_length();
         }
     }
@@ -582,10 +601,13 @@ impl<'m, 'h> Run<'m, 'h> {
             self.stats.max_pending_breakpoints.max(self.queue.len());
     }
 
-    /// Block `b`'s output may jump at the time point being handled.
-    fn mark_origin(&mut self, b: usize) {
+    /// Block `b`'s output may have a discontinuity of `order` at the time point being handled.
+    fn mark_origin(&mut self, b: usize, order: u8) {
         if !std::mem::replace(&mut self.is_origin[b], true) {
             self.origins.push(b);
+            self.origin_order[b] = order;
+        } else {
+            self.origin_order[b] = self.origin_order[b].min(order);
         }
     }
 
@@ -603,7 +625,7 @@ impl<'m, 'h> Run<'m, 'h> {
                 Cause::Switch(b) => {
                     let b = b as usize;
                     self.sys.model.blocks[b].take_breakpoint(at);
-                    self.mark_origin(b);
+                    self.mark_origin(b, 0);
                     self.queue_next_switch(b, at)?;
                     if let Some(&Reverse((Time(next), Cause::Switch(c)))) = self.queue.peek() {
                         if c as usize == b && next <= window {
@@ -618,9 +640,9 @@ impl<'m, 'h> Run<'m, 'h> {
                         }
                     }
                 }
-                Cause::Image(d) => {
+                Cause::Image(d, order) => {
                     let b = self.sys.model.delays[d as usize].block;
-                    self.mark_origin(b);
+                    self.mark_origin(b, order);
                 }
             }
         }
@@ -679,20 +701,25 @@ impl<'m, 'h> Run<'m, 'h> {
                     message: e.0,
                 })?;
                 self.sample_counts[k] += 1;
-                self.mark_origin(b);
+                self.mark_origin(b, 0);
             }
         }
         if hit_any {
             self.settle_modes(t)?;
         }
         // The jumps of this time point reach the delays downstream of their blocks: one image
-        // each, which gives the next ones when it is landed.
+        // each, which gives the next ones when it is landed; one order smoother where the
+        // path passes a block without direct feedthrough.
         let origins = std::mem::take(&mut self.origins);
         for &b in &origins {
             self.is_origin[b] = false;
+            let order = self.origin_order[b];
             for k in 0..self.sys.model.downstream_delays[b].len() {
                 let d = self.sys.model.downstream_delays[b][k];
-                self.queue_image(d, t);
+                let sharp = self.sys.model.sharp_downstream_delays[b]
+                    .binary_search(&d)
+                    .is_ok();
+                self.queue_image(d, t, order + u8::from(!sharp));
             }
         }
         self.origins = origins;
@@ -1070,7 +1097,7 @@ impl<'m, 'h> Run<'m, 'h> {
                         let (z0, z1) =
                             (self.sys.model.zc_offset[b], self.sys.model.zc_offset[b + 1]);
                         if (z0..z1).any(|j| crossed(self.zsign[j], self.z1[j])) {
-                            self.mark_origin(b);
+                            self.mark_origin(b, 0);
                         }
                     }
                 } else {
