@@ -243,14 +243,16 @@ fn run(args: RunArgs) -> Result<(), String> {
             run_time.as_secs_f64() * 1e3
         );
         eprintln!(
-            "{} accepted steps, {} rejected, {} events, {} breakpoints, {} rhs evaluations, {} output evaluations, {} rows",
+            "{} accepted steps, {} rejected, {} events, {} breakpoints, {} rhs evaluations, {} output evaluations, {} rows, at most {} landings queued, at most {} history segments",
             stats.accepted_steps,
             stats.rejected_steps,
             stats.events,
             stats.breakpoints,
             stats.rhs_evaluations,
             stats.output_evaluations,
-            stats.rows
+            stats.rows,
+            stats.max_pending_breakpoints,
+            stats.max_history_segments
         );
     }
     Ok(())

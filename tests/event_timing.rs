@@ -522,3 +522,38 @@ fn sign_of_a_fast_sine_sees_every_crossing() {
     assert!((x - exact).abs() <= 1e-6, "∫ = {x}, exact {exact}");
     assert_eq!(stats.events, 1687, "crossings located");
 }
+
+/// Issue #12, item 4: events of an unrelated block do not cost a smooth state its order. The
+/// oscillator x'' = -x, x(0) = 1 is x = cos t; alongside it sign(sin 53 t) crosses zero 168
+/// times in [0, 10] (floor(10 · 53/π)). At the default rtol 1e-6 the oscillator must stay within
+/// rtol of cos t. Before, every event re-took all states from the 4th-order dense output:
+/// max |x - cos t| = 9.5e-6 (and 28 of the crossings were missed).
+#[test]
+fn events_elsewhere_keep_a_smooth_state_accurate() {
+    let yaml = "simulation: {stop: 10}\nblocks:\n  \
+        v: {type: integrator, initial: 0, in: [nx]}\n  x: {type: integrator, initial: 1, in: [v]}\n  \
+        nx: {type: gain, gain: -1, in: [x]}\n  s: {type: sine, frequency: 53}\n  \
+        g: {type: sign, in: [s]}\n  gi: {type: integrator, in: [g]}\nrecord: [x, gi]\n";
+    let (rec, stats) = run(yaml);
+    assert_eq!(stats.events, 168);
+    let e = max_error(&rec, "x", 0.0, 10.0, f64::cos);
+    assert!(e <= 1e-6, "max |x - cos t| = {e:e}");
+}
+
+/// `zero_crossing_interval` tightens what the quarter points can miss. sign(sin t - 0.9999) is
+/// +1 only within δ = arccos(0.9999) of each peak π/2 + 2πk: windows 2δ ≈ 0.028 s wide, far
+/// narrower than a quarter of the 0.4 s steps (max_step = 20/50) this diagram's piecewise-linear
+/// states allow. Checked at least every 0.005 s, both crossings of each of the three peaks in
+/// [0, 20] (k = 0, 1, 2) are found: ∫ = -20 + 2 · 3 · 2δ, to 1e-9 at rtol 1e-10.
+#[test]
+fn zero_crossing_interval_finds_narrow_excursions() {
+    let yaml = "simulation: {stop: 20, rtol: 1e-10, atol: 1e-12, zero_crossing_interval: 0.005}\n\
+        blocks:\n  s: {type: sine, bias: -0.9999}\n  g: {type: sign, in: [s]}\n  \
+        x: {type: integrator, in: [g]}\nrecord: [x]\n";
+    let (rec, stats) = run(yaml);
+    let delta = 0.9999f64.acos();
+    let exact = -20.0 + 2.0 * 3.0 * 2.0 * delta;
+    let x = last(&rec, "x");
+    assert_eq!(stats.events, 6);
+    assert!((x - exact).abs() <= 1e-9, "∫ = {x}, exact {exact}");
+}
