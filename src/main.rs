@@ -400,7 +400,7 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
         let mut after = o.start;
         let mut times = Vec::new();
         while let Some(t) = block.next_breakpoint(after) {
-            if !(t > after) || t > o.stop || times.len() == LISTED {
+            if t.is_nan() || t <= after || t > o.stop || times.len() == LISTED {
                 break;
             }
             times.push(t);

@@ -362,7 +362,7 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         if let Some(first) = leaf.block.next_breakpoint(options.start).filter(in_run) {
             if let Some(second) = leaf.block.next_breakpoint(first).filter(in_run) {
                 let resolution = 1e-12 * options.stop.abs().max(options.start.abs()).max(1.0);
-                if !(second - first >= resolution) {
+                if second - first < resolution {
                     return Err(Error::Block {
                         at: leaf.at.clone(),
                         block: leaf.path.clone(),

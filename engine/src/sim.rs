@@ -560,7 +560,7 @@ impl<'m, 'h> Run<'m, 'h> {
         let Some(next) = self.sys.model.blocks[b].next_breakpoint(after) else {
             return Ok(());
         };
-        if !(next > after) {
+        if next.is_nan() || next <= after {
             return Err(Error::Runtime {
                 t: after,
                 block: self.sys.model.info[b].path.clone(),
@@ -1023,8 +1023,8 @@ impl<'m, 'h> Run<'m, 'h> {
             if event {
                 // A real step to the crossing rather than the states of the dense output, which
                 // is an order lower: every state, related to the event or not, keeps the
-                // solver's order (issue #12: 168 events of an unrelated `sign` raised another
-                // integrator's error 15-62x when the states came from the interpolant).
+                // solver's order (with the interpolant's states, 168 events of an unrelated
+                // `sign` raised an oscillator's error from 7.6e-7 to 9.5e-6 at rtol 1e-6).
                 h_step = t_end - t;
                 let x0 = std::mem::take(&mut self.x);
                 let mut x1 = std::mem::take(&mut self.x1);
