@@ -393,7 +393,7 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
     const LISTED: usize = 8;
     let _ = writeln!(
         out,
-        "\nbreakpoints known in advance (the first {LISTED} per block; each jump's images are followed through every delay to stop):"
+        "\nbreakpoints known in advance (the first {LISTED} per block; every jump is followed through the delays while it is sharper than a 5th-derivative discontinuity):"
     );
     let mut any = false;
     for (b, block) in model.blocks.iter().enumerate() {

@@ -557,3 +557,39 @@ fn zero_crossing_interval_finds_narrow_excursions() {
     assert_eq!(stats.events, 6);
     assert!((x - exact).abs() <= 1e-9, "∫ = {x}, exact {exact}");
 }
+
+/// Images stop once the discontinuity is smooth enough not to matter, and nothing is lost by
+/// that. The retarded loop x' = H(t) - x(t - 1), x = 0 before 0, passes an integrator once per
+/// round, so its jump at 0 is a corner at 1, a jump in x'' at 2, ...: the images are landed up to
+/// the 4th derivative (t = 4) and not beyond. Closed form by the method of steps: on [k, k + 1],
+/// x = P_k(t - k) with P_0(s) = s and P_k(s) = P_{k-1}(1) + s - ∫_0^s P_{k-1}; every P_k is a
+/// polynomial, computed exactly here from its coefficients. Tolerance 10 rtol (x stays within
+/// [0, 2]).
+#[test]
+fn retarded_loop_images_stop_when_smooth() {
+    let yaml = "simulation: {stop: 20}\nblocks:\n  h: {type: step, time: 0}\n  \
+        e: {type: sum, signs: \"+-\", in: [h, xd]}\n  x: {type: integrator, in: [e]}\n  \
+        xd: {type: transport_delay, delay: 1, in: [x]}\nrecord: [x]\n";
+    let (rec, stats) = run(yaml);
+    // Coefficients of P_k, lowest degree first.
+    let mut polys: Vec<Vec<f64>> = vec![vec![0.0, 1.0]];
+    for k in 1..20 {
+        let prev = &polys[k - 1];
+        let at_one: f64 = prev.iter().sum();
+        let mut p = vec![at_one, 1.0];
+        p.resize(prev.len() + 1, 0.0);
+        for (i, c) in prev.iter().enumerate() {
+            p[i + 1] -= c / (i + 1) as f64;
+        }
+        polys.push(p);
+    }
+    let exact = |t: f64| {
+        let k = (t.floor() as usize).min(19);
+        let s = t - k as f64;
+        polys[k].iter().rev().fold(0.0, |acc, c| acc * s + c)
+    };
+    let e = max_error(&rec, "x", 0.0, 20.0, exact);
+    assert!(e <= 1e-5 * 2.0, "max error {e:e}");
+    // Landings: the images at 1, 2, 3, 4 and stop; the corner's 5th image onward is smooth.
+    assert!(stats.breakpoints <= 6, "{} landings", stats.breakpoints);
+}
