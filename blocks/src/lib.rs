@@ -33,8 +33,9 @@
 //!   multi-input blocks use `in1..inN`, `state_space` outputs `out1..outP`.
 //! * Anything with a corner or a switch keeps a *mode* that only `update_mode` changes; within a
 //!   solver step the mode is frozen and `output`/`derivative`/`zero_crossings` are smooth. Sources
-//!   with switching times (`step`, `ramp`, `pulse`) decide their branch from the mode too, never
-//!   by comparing `t` with the switching time in `output` (see [`sources`]).
+//!   with switching times (`step`, `ramp`, `pulse`) decide their branch from the mode too, which
+//!   only `take_breakpoint` changes, from the switching time they declared, never by comparing
+//!   `t` with it (see [`sources`]).
 //! * Nonlinear blocks' linear models are the slope of the current mode, named in
 //!   `LinearModel::mode`; sources have empty models (exogenous signals).
 //! * No allocation in `output`, `derivative` or `zero_crossings`.
