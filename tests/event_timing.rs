@@ -593,3 +593,37 @@ fn retarded_loop_images_stop_when_smooth() {
     // Landings: the images at 1, 2, 3, 4 and stop; the corner's 5th image onward is smooth.
     assert!(stats.breakpoints <= 6, "{} landings", stats.breakpoints);
 }
+
+/// The Fig. 3 case as a user runs it: `blocksim run` with the four `--set` overrides
+/// exits 0, and the CSV carries N1's closed form for d_f (see
+/// `fig03_disturbance_step_on_the_reference_model_image`): at t = 5, t' = 5 - 1.5 = 3.5,
+/// d_f = 0.5 (1 - (1 + 3.5/0.8) e^(-3.5/0.8)); before the fix d_i switched 0.6 s late and d_f was
+/// 0.5 (1 - (1 + 2.9/0.8) e^(-2.9/0.8)) = 0.4384 there (measured, exit 0), 0.028 off.
+#[test]
+fn fig03_override_case_through_the_cli() {
+    let dir = support::temp_dir();
+    let out = dir.join("fig03.csv");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_blocksim"))
+        .arg("run")
+        .arg(shipped("fig03_rm_dtc_dipdt.yaml"))
+        .args(["--set", "w_time=0.1", "--set", "Td=0.7", "--set", "Tm=0.7"])
+        .args(["--set", "di_time=0.8", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success(), "exit status {status}");
+    let (header, rows) = support::parse_csv(&std::fs::read_to_string(&out).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+    let col = header.iter().position(|h| h == "ctrl.d_f").unwrap();
+    let row = rows
+        .iter()
+        .find(|r| (r[0] - 5.0).abs() < 1e-9)
+        .expect("a row at t = 5");
+    let s: f64 = 3.5 / 0.8;
+    let exact = 0.5 * (1.0 - (1.0 + s) * (-s).exp());
+    assert!(
+        (row[col] - exact).abs() <= 1e-7 * 1.6,
+        "d_f(5) = {}, exact {exact}",
+        row[col]
+    );
+}
