@@ -73,12 +73,7 @@ pub fn command(args: &GraphArgs) -> Result<(), String> {
     let text = render(&model, format);
     match &args.out {
         Some(path) => write_text(path, &text),
-        None => {
-            use std::io::Write as _;
-            std::io::stdout()
-                .write_all(text.as_bytes())
-                .map_err(|e| e.to_string())
-        }
+        None => crate::stdout::write_all(text.as_bytes()),
     }
 }
 
