@@ -1,7 +1,9 @@
 //! Bode plot of Fig. 3's input-disturbance response y/d_i, engine against closed form.
 //!
-//! `cargo run --release --example fig03_bode` writes `docs/figures/fig03_bode_di_y.svg` and
-//! prints the largest relative difference between the two curves.
+//! `cargo run --release --example fig03_bode [OUT.svg]` prints the largest relative difference
+//! between the two curves and draws both in OUT.svg (default `target/fig03_bode_check.svg`).
+//! The committed figure `docs/figures/fig03_bode_di_y.svg` is the engine's curve alone, made
+//! by `blocksim gallery` like every committed figure.
 //!
 //! * engine: `diagrams/fig03_rm_dtc_dipdt.yaml` at its nominal parameters (28), linearized at
 //!   its initial state, from the input point `d_i` to `plant.y`, exactly what
@@ -68,7 +70,10 @@ fn lag_minus_ff(n: u32, to: f64, td: f64, b: &[f64], s: C) -> C {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let diagram = root.join("diagrams/fig03_rm_dtc_dipdt.yaml");
-    let out = root.join("docs/figures/fig03_bode_di_y.svg");
+    let out = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target/fig03_bode_check.svg"));
 
     // Nominal parameters (28), as in the diagram's defaults.
     let (ks, td, to) = (1.0f64, 0.4f64, 0.8f64);

@@ -16,7 +16,7 @@
 //! * `blocksim linearize FILE [--inputs ...] [--outputs ...] [--pade N] --out model.json`: the
 //!   internal-delay state-space model (format in `docs/linearize-format.md`).
 
-use std::io::{self, Write as _};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
@@ -26,7 +26,7 @@ use plotters::prelude::*;
 use blocksim_engine::freq::{self, Complex, Crossing, FreqResponse, LoopMeasures, Peak};
 use blocksim_engine::linear::{self, json_string, BlockMode, InputPoint, Linearization};
 
-use crate::output;
+use crate::{figure, output};
 
 /// `blocksim freq`.
 #[derive(Args, Debug)]
@@ -75,12 +75,20 @@ pub struct FreqArgs {
     /// Write the CSV here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
-    /// Draw a Bode plot (magnitude and phase) as SVG. The CSV then goes only to --out.
-    #[arg(long, value_name = "FILE.svg")]
+    /// Draw a Bode plot (magnitude, unwrapped phase; with --loop the margins marked); SVG, PNG
+    /// or PDF by the extension. The CSV then goes only to --out.
+    #[arg(long, value_name = "FILE.svg|png|pdf")]
     pub plot: Option<PathBuf>,
+    /// Draw a Nyquist plot (Im against Re; with --loop L with -1 and the unit circle); SVG, PNG
+    /// or PDF by the extension. The CSV then goes only to --out.
+    #[arg(long, value_name = "FILE.svg|png|pdf")]
+    pub nyquist: Option<PathBuf>,
     /// With --loop: print the measures as JSON.
     #[arg(long, requires = "loop_at")]
     pub json: bool,
+    /// Print no loop report (set by `gallery`, which only wants the figures).
+    #[arg(skip)]
+    pub quiet: bool,
 }
 
 /// `blocksim linearize`.
@@ -158,51 +166,66 @@ fn emit(path: Option<&Path>, text: &str) -> Result<(), String> {
                 .and_then(|()| file.flush())
                 .map_err(|e| format!("{}: cannot write: {e}", p.display()))
         }),
-        None => io::stdout()
-            .lock()
-            .write_all(text.as_bytes())
-            .map_err(|e| e.to_string()),
+        None => crate::stdout::write_all(text.as_bytes()),
     }
 }
 
 /// `blocksim freq`.
 pub fn freq_command(args: &FreqArgs) -> Result<(), String> {
+    // An unknown figure format fails before anything is computed or written.
+    for (flag, path) in [("--plot", &args.plot), ("--nyquist", &args.nyquist)] {
+        if let Some(p) = path {
+            figure::Format::of(p).map_err(|e| format!("{flag} {e}"))?;
+        }
+    }
     let grid = omegas(&args.omega, args.omega_range.as_deref())?;
     let lin = linearization(&args.file, &args.set, args.at)?;
-    let (resp, title) = match &args.loop_at {
+    let (resp, title, measures) = match &args.loop_at {
         Some(name) => {
             let ls = freq::loop_transfer(&lin, name).map_err(|e| e.to_string())?;
             report_modes(lin.t, &ls.sys.modes);
-            let l: Vec<Complex<f64>> = grid
-                .iter()
-                .map(|&w| ls.eval(w))
-                .collect::<Result<_, _>>()
-                .map_err(|e| e.to_string())?;
+            let one = Complex::new(1.0, 0.0);
+            // L, S = 1/(1+L), T = L/(1+L) on a grid.
+            let lst = |grid: &[f64]| -> Result<Vec<Vec<Complex<f64>>>, String> {
+                let l: Vec<Complex<f64>> = grid
+                    .iter()
+                    .map(|&w| ls.eval(w))
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| e.to_string())?;
+                Ok(vec![
+                    l.iter().map(|&v| one / (one + v)).collect(),
+                    l.iter().map(|&v| v / (one + v)).collect(),
+                    l,
+                ])
+            };
+            let mut values = lst(&grid)?;
+            values.rotate_right(1);
             let measures = freq::loop_measures(|w| ls.eval(w), &grid).map_err(|e| e.to_string())?;
             let text = if args.json {
                 loop_json(name, lin.t, &grid, &measures, &ls.sys.modes)
             } else {
                 loop_text(name, lin.t, &grid, &measures)
             };
-            io::stdout()
-                .lock()
-                .write_all(text.as_bytes())
-                .map_err(|e| e.to_string())?;
-            let one = Complex::new(1.0, 0.0);
             let resp = FreqResponse {
                 omega: grid.clone(),
                 input: name.clone(),
                 outputs: vec!["L".into(), "S".into(), "T".into()],
-                values: vec![
-                    l.clone(),
-                    l.iter().map(|&v| one / (one + v)).collect(),
-                    l.iter().map(|&v| v / (one + v)).collect(),
-                ],
+                values,
             };
+            let coarse = coarse_unwraps(&grid, &resp.values, &|mids| {
+                let mut v = lst(mids)?;
+                v.rotate_right(1);
+                Ok(v)
+            })?;
+            warn_coarse_unwraps(&resp, &coarse);
+            if !args.quiet {
+                crate::stdout::write_all(text.as_bytes())?;
+            }
             if let Some(out) = &args.out {
                 emit(Some(out), &resp.to_csv())?;
             }
-            (resp, format!("{}: loop opened at {name}", lin.name))
+            let title = format!("{}: loop opened at {name}", lin.name);
+            (resp, title, Some(measures))
         }
         None => {
             let from = args.from.as_deref().unwrap_or_default();
@@ -211,15 +234,24 @@ pub fn freq_command(args: &FreqArgs) -> Result<(), String> {
                 .map_err(|e| e.to_string())?;
             report_modes(lin.t, &sys.modes);
             let resp = freq::response(&sys, &grid).map_err(|e| e.to_string())?;
-            if args.out.is_some() || args.plot.is_none() {
+            let coarse = coarse_unwraps(&grid, &resp.values, &|mids| {
+                freq::response(&sys, mids)
+                    .map(|r| r.values)
+                    .map_err(|e| e.to_string())
+            })?;
+            warn_coarse_unwraps(&resp, &coarse);
+            if args.out.is_some() || (args.plot.is_none() && args.nyquist.is_none()) {
                 emit(args.out.as_deref(), &resp.to_csv())?;
             }
-            (resp, format!("{}: from {from}", lin.name))
+            (resp, format!("{}: from {from}", lin.name), None)
         }
     };
     if let Some(path) = &args.plot {
-        let svg = bode_svg(&title, &resp)?;
-        emit(Some(path), &svg)?;
+        figure::write(path, &bode_svg(&title, &resp, measures.as_ref())?)?;
+    }
+    if let Some(path) = &args.nyquist {
+        let svg = nyquist_svg(&title, &resp, args.loop_at.is_some())?;
+        figure::write(path, &svg)?;
     }
     Ok(())
 }
@@ -369,86 +401,407 @@ fn loop_json(name: &str, t: f64, grid: &[f64], m: &LoopMeasures, modes: &[BlockM
     )
 }
 
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(23, 190, 207),
-];
+/// The step of the phase axis's ticks: the smallest multiple of 45° (45, 90, 180, 360, ...)
+/// that gives at most 8 intervals over `span` degrees.
+fn phase_tick_step(span: f64) -> f64 {
+    let mut step = 45.0;
+    while span / step > 8.0 && step < 1e9 {
+        step *= 2.0;
+    }
+    step
+}
 
-/// A Bode plot: magnitude (dB) and unwrapped phase (degrees) over log ω, one curve per output.
-fn bode_svg(title: &str, resp: &FreqResponse) -> Result<String, String> {
+/// Linear interpolation of `values` over `ln ω` at `omega` (inside the grid).
+fn interpolate_log(omegas: &[f64], values: &[f64], omega: f64) -> f64 {
+    let k = omegas
+        .partition_point(|&w| w < omega)
+        .clamp(1, omegas.len() - 1);
+    let (w0, w1) = (omegas[k - 1].ln(), omegas[k].ln());
+    let f = if w1 > w0 {
+        (omega.ln() - w0) / (w1 - w0)
+    } else {
+        0.0
+    };
+    values[k - 1] + f * (values[k] - values[k - 1])
+}
+
+/// A Bode plot: magnitude (dB) and unwrapped phase (degrees, ticks at multiples of 45°) over
+/// log ω, one colour per output. With `margins` (a loop, output 0 is `L`), the gain crossover
+/// of the phase margin and the phase crossover of the gain margin are marked: a dashed vertical
+/// line through both panels, the margin itself as a bar from the 0 dB or -180° line to the curve.
+fn bode_svg(
+    title: &str,
+    resp: &FreqResponse,
+    margins: Option<&LoopMeasures>,
+) -> Result<String, String> {
     let positive: Vec<usize> = (0..resp.omega.len())
         .filter(|&k| resp.omega[k] > 0.0)
         .collect();
     if positive.len() < 2 {
         return Err("--plot: a Bode plot needs at least two frequencies > 0".into());
     }
-    let (w0, w1) = (
-        resp.omega[positive[0]],
-        resp.omega[*positive.last().unwrap_or(&0)],
-    );
-    let panels: [(&str, Vec<Vec<f64>>); 2] = [
-        (
-            "magnitude (dB)",
-            (0..resp.outputs.len()).map(|o| resp.mag_db(o)).collect(),
-        ),
-        (
-            "phase (deg)",
-            (0..resp.outputs.len()).map(|o| resp.phase_deg(o)).collect(),
-        ),
-    ];
+    let omegas: Vec<f64> = positive.iter().map(|&k| resp.omega[k]).collect();
+    let (w0, w1) = (omegas[0], omegas[omegas.len() - 1]);
+    let pick = |v: Vec<f64>| -> Vec<f64> { positive.iter().map(|&k| v[k]).collect() };
+    let mags: Vec<Vec<f64>> = (0..resp.outputs.len())
+        .map(|o| pick(resp.mag_db(o)))
+        .collect();
+    // For a loop the phase of L alone: the margins are read on it, and the phases of S and T
+    // would only crowd it.
+    let phased = if margins.is_some() {
+        1
+    } else {
+        resp.outputs.len()
+    };
+    let phases: Vec<Vec<f64>> = (0..phased).map(|o| pick(resp.phase_deg(o))).collect();
+    let colour = |o: usize| figure::PALETTE[o % figure::PALETTE.len()];
+    let mut legend: Vec<figure::Entry> = resp
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(o, name)| figure::Entry::line(name.clone(), colour(o), figure::Dash::Solid))
+        .collect();
+    let marker = RGBColor(90, 90, 90);
+    let pm = margins.and_then(|m| m.phase_margin.clone());
+    let gm = margins.and_then(|m| m.gain_margin.clone());
+    if let Some(c) = &pm {
+        legend.push(figure::Entry::line(
+            format!("PM {:.1}° at {:.3} rad/s", c.margin, c.omega),
+            marker,
+            figure::Dash::Dashed,
+        ));
+    }
+    if let Some(c) = &gm {
+        legend.push(figure::Entry::line(
+            format!("GM {:.2} dB at {:.3} rad/s", c.margin, c.omega),
+            marker,
+            figure::Dash::Dotted,
+        ));
+    }
+    let legend_w = figure::legend_width(&legend);
     let mut svg = String::new();
+    let mut overlay = figure::Overlay::default();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 640)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (760 + legend_w, 640)).into_drawing_area();
         let err = |e: DrawingAreaErrorKind<_>| format!("--plot: drawing: {e}");
         root.fill(&WHITE).map_err(err)?;
         let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
         let areas = root.split_evenly((2, 1));
-        for ((ylabel, curves), area) in panels.iter().zip(&areas) {
-            let (lo, hi) = crate::plot::padded_range(
-                curves
-                    .iter()
-                    .flat_map(|c| positive.iter().map(move |&k| c[k])),
-            );
+        let mut frames = Vec::new();
+        for (panel, area) in areas.iter().enumerate() {
+            let curves = if panel == 0 { &mags } else { &phases };
+            let (mut lo, mut hi) = crate::plot::padded_range(curves.iter().flatten().copied());
+            let step = phase_tick_step(hi - lo);
+            if panel == 1 {
+                lo = (lo / step).floor() * step;
+                hi = (hi / step).ceil() * step;
+            }
             let mut chart = ChartBuilder::on(area)
-                .margin(12)
-                .x_label_area_size(36)
-                .y_label_area_size(60)
+                .margin(10)
+                .margin_right(legend_w + 14)
+                .x_label_area_size(42)
+                .y_label_area_size(66)
                 .build_cartesian_2d((w0..w1).log_scale(), lo..hi)
                 .map_err(err)?;
-            chart
-                .configure_mesh()
-                .x_desc("ω (rad/s)")
-                .y_desc(*ylabel)
-                .light_line_style(RGBColor(235, 235, 235))
-                .bold_line_style(RGBColor(210, 210, 210))
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 14))
-                .draw()
-                .map_err(err)?;
-            for (o, curve) in curves.iter().enumerate() {
-                let colour = PALETTE[o % PALETTE.len()];
-                let points: Vec<(f64, f64)> = positive
-                    .iter()
-                    .map(|&k| (resp.omega[k], curve[k]))
-                    .filter(|p| p.1.is_finite())
-                    .collect();
-                chart
-                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                    .map_err(err)?
-                    .label(resp.outputs[o].clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2))
-                    });
+            let span = hi - lo;
+            let formatter = |v: &f64| figure::tick_text(*v, span);
+            let log_formatter = |v: &f64| figure::tick_text(*v, v.abs());
+            let mut mesh = chart.configure_mesh();
+            crate::plot::style_mesh(&mut mesh)
+                .x_desc("ω [rad/s]")
+                .y_desc(if panel == 0 {
+                    "magnitude [dB]"
+                } else {
+                    "phase [deg]"
+                })
+                .x_label_formatter(&log_formatter)
+                .y_label_formatter(&formatter);
+            if panel == 1 {
+                // Multiples of 45°, which plotters' own choice of ticks would not give.
+                mesh.y_labels(0);
             }
-            crate::plot::draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
+            mesh.draw().map_err(err)?;
+            let frame = figure::Frame::new(
+                chart.plotting_area().get_pixel_range(),
+                figure::Scale {
+                    lo: w0,
+                    hi: w1,
+                    log: true,
+                },
+                figure::Scale { lo, hi, log: false },
+            );
+            if panel == 1 {
+                let n = ((hi - lo) / step).round() as i64;
+                let ticks: Vec<(f64, String)> = (0..=n)
+                    .map(|k| {
+                        let v = lo + k as f64 * step;
+                        (v, figure::tick_text(v, span))
+                    })
+                    .collect();
+                overlay.y_ticks(&frame, &ticks);
+            }
+            // The reference of the margins: 0 dB, and for a loop the -180° branch its phase
+            // margin is measured from (the plotted phase is unwrapped: it may be -540°).
+            let refs: Vec<f64> = if panel == 0 {
+                vec![0.0]
+            } else if let Some(c) = pm.as_ref() {
+                let drawn = interpolate_log(&omegas, &phases[0], c.omega);
+                vec![((drawn - c.margin + 180.0) / 360.0).round() * 360.0 - 180.0]
+            } else if margins.is_some() {
+                vec![-180.0]
+            } else {
+                Vec::new()
+            };
+            for r in refs.into_iter().filter(|r| *r >= lo && *r <= hi) {
+                let (_, y) = frame.pixel((w0, r));
+                overlay.line(
+                    (frame.left, y),
+                    (frame.right, y),
+                    marker,
+                    figure::Dash::Dashed,
+                );
+            }
+            let drawn: Vec<figure::Curve> = curves
+                .iter()
+                .enumerate()
+                .map(|(o, c)| figure::Curve {
+                    title: resp.outputs[o].clone(),
+                    points: omegas.iter().copied().zip(c.iter().copied()).collect(),
+                    colour: colour(o),
+                    dash: figure::Dash::Solid,
+                    width: 1.8,
+                })
+                .collect();
+            overlay.curves(&frame, &drawn);
+            frames.push(frame);
         }
+        let (mag, phase) = (frames[0], frames[1]);
+        let in_view = |w: f64| w >= w0 && w <= w1;
+        if let Some(c) = pm.as_ref().filter(|c| in_view(c.omega)) {
+            let (x, _) = mag.pixel((c.omega, 0.0));
+            overlay.line((x, mag.top), (x, mag.bottom), marker, figure::Dash::Dashed);
+            overlay.line(
+                (x, phase.top),
+                (x, phase.bottom),
+                marker,
+                figure::Dash::Dashed,
+            );
+            // The branch of arg L at the crossover that the plotted (unwrapped) curve is on.
+            let drawn = interpolate_log(&omegas, &phases[0], c.omega);
+            let arg = c.l.arg().to_degrees();
+            let at = arg + 360.0 * ((drawn - arg) / 360.0).round();
+            let reference = at - c.margin;
+            overlay.line(
+                phase.pixel((c.omega, reference)),
+                phase.pixel((c.omega, at)),
+                RGBColor(0, 0, 0),
+                figure::Dash::Solid,
+            );
+            overlay.dot(phase.pixel((c.omega, at)), 3.5, RGBColor(0, 0, 0));
+        }
+        if let Some(c) = gm.as_ref().filter(|c| in_view(c.omega)) {
+            let (x, _) = mag.pixel((c.omega, 0.0));
+            overlay.line((x, mag.top), (x, mag.bottom), marker, figure::Dash::Dotted);
+            overlay.line(
+                (x, phase.top),
+                (x, phase.bottom),
+                marker,
+                figure::Dash::Dotted,
+            );
+            let at = 20.0 * c.l.norm().log10();
+            overlay.line(
+                mag.pixel((c.omega, 0.0)),
+                mag.pixel((c.omega, at)),
+                RGBColor(0, 0, 0),
+                figure::Dash::Solid,
+            );
+            overlay.dot(mag.pixel((c.omega, at)), 3.5, RGBColor(0, 0, 0));
+        }
+        overlay.legend(mag.right + 14.0, mag.top, &legend);
         root.present().map_err(err)?;
     }
-    Ok(svg)
+    Ok(overlay.finish(svg))
+}
+
+/// A Nyquist plot: `Im` against `Re` of each output over the grid, equal scales. For a loop (`L` only) the critical point -1 and the unit circle are drawn and
+/// the view is the region around them (|L| <= 3), where margins are read: an integrating loop
+/// goes to infinity at low ω and would squeeze it to a point.
+fn nyquist_svg(title: &str, resp: &FreqResponse, is_loop: bool) -> Result<String, String> {
+    let outputs: Vec<usize> = if is_loop {
+        vec![0]
+    } else {
+        (0..resp.outputs.len()).collect()
+    };
+    let finite = |v: &Complex<f64>| v.re.is_finite() && v.im.is_finite();
+    let mut view: Vec<(f64, f64)> = outputs
+        .iter()
+        .flat_map(|&o| resp.values[o].iter())
+        .filter(|v| finite(v) && (!is_loop || v.norm() <= 3.0))
+        .map(|v| (v.re, v.im))
+        .collect();
+    if is_loop {
+        view.extend([(-1.0, 0.0), (0.0, 0.0), (1.0, 1.0), (-1.2, -1.2)]);
+    }
+    if view.is_empty() {
+        return Err("--nyquist: no finite value to draw".into());
+    }
+    let (x0, x1) = crate::plot::padded_range(view.iter().map(|p| p.0));
+    let (y0, y1) = crate::plot::padded_range(view.iter().map(|p| p.1));
+    let colour = |o: usize| figure::PALETTE[o % figure::PALETTE.len()];
+    let mut legend: Vec<figure::Entry> = outputs
+        .iter()
+        .map(|&o| figure::Entry::line(resp.outputs[o].clone(), colour(o), figure::Dash::Solid))
+        .collect();
+    legend.push(figure::Entry::heading(format!(
+        "ω = {} .. {} rad/s",
+        resp.omega[0],
+        resp.omega[resp.omega.len() - 1]
+    )));
+    if is_loop {
+        legend.push(figure::Entry::line(
+            "|L| = 1",
+            RGBColor(150, 150, 150),
+            figure::Dash::Dashed,
+        ));
+        legend.push(figure::Entry::heading("cross: -1"));
+    }
+    let legend_w = figure::legend_width(&legend);
+    let (width, height) = (800 + legend_w, 680);
+    // Equal scales on both axes (a circle stays round): widen the narrower range to the shape
+    // of the data area (the figure less its margins, label areas, caption and legend).
+    let (area_w, area_h) = (
+        (width - legend_w - 14 - 2 * 14 - 66) as f64,
+        (height - 2 * 14 - 30 - 42) as f64,
+    );
+    let per_unit = (area_w / (x1 - x0)).min(area_h / (y1 - y0));
+    let (xc, yc) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (x0, x1) = (xc - 0.5 * area_w / per_unit, xc + 0.5 * area_w / per_unit);
+    let (y0, y1) = (yc - 0.5 * area_h / per_unit, yc + 0.5 * area_h / per_unit);
+    let mut svg = String::new();
+    let mut overlay = figure::Overlay::default();
+    {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        let err = |e: DrawingAreaErrorKind<_>| format!("--nyquist: drawing: {e}");
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 16))
+            .margin(14)
+            .margin_right(legend_w + 14)
+            .x_label_area_size(42)
+            .y_label_area_size(66)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        let (xs, ys) = (x1 - x0, y1 - y0);
+        crate::plot::style_mesh(&mut chart.configure_mesh())
+            .x_desc("Re")
+            .y_desc("Im")
+            .x_label_formatter(&|v| figure::tick_text(*v, xs))
+            .y_label_formatter(&|v| figure::tick_text(*v, ys))
+            .draw()
+            .map_err(err)?;
+        let frame = figure::Frame::new(
+            chart.plotting_area().get_pixel_range(),
+            figure::Scale {
+                lo: x0,
+                hi: x1,
+                log: false,
+            },
+            figure::Scale {
+                lo: y0,
+                hi: y1,
+                log: false,
+            },
+        );
+        let mut curves = Vec::new();
+        if is_loop {
+            curves.push(figure::Curve {
+                title: "|L| = 1".into(),
+                points: (0..=360)
+                    .map(|k| {
+                        let a = (k as f64).to_radians();
+                        (a.cos(), a.sin())
+                    })
+                    .collect(),
+                colour: RGBColor(150, 150, 150),
+                dash: figure::Dash::Dashed,
+                width: 1.0,
+            });
+        }
+        for &o in &outputs {
+            curves.push(figure::Curve {
+                title: resp.outputs[o].clone(),
+                points: resp.values[o].iter().map(|v| (v.re, v.im)).collect(),
+                colour: colour(o),
+                dash: figure::Dash::Solid,
+                width: 1.8,
+            });
+        }
+        overlay.curves(&frame, &curves);
+        if is_loop {
+            let (x, y) = frame.pixel((-1.0, 0.0));
+            let black = RGBColor(0, 0, 0);
+            overlay.line((x - 6.0, y), (x + 6.0, y), black, figure::Dash::Solid);
+            overlay.line((x, y - 6.0), (x, y + 6.0), black, figure::Dash::Solid);
+        }
+        overlay.legend(frame.right + 14.0, frame.top, &legend);
+        root.present().map_err(err)?;
+    }
+    Ok(overlay.finish(svg))
+}
+
+/// Where the unwrapped phase of each output cannot be trusted: unwrapping picks the branch
+/// nearest the previous point, which is wrong where the phase turns by more than 180° between
+/// two grid points (a dead time on a coarse grid). The check evaluates the response again at
+/// the geometric midpoints and unwraps the twice-as-fine sequence; where the two disagree, the
+/// grid is too coarse. Returns, per output that disagrees, the first frequency where it does.
+fn coarse_unwraps(
+    omegas: &[f64],
+    values: &[Vec<Complex<f64>>],
+    midpoints: &dyn Fn(&[f64]) -> Result<Vec<Vec<Complex<f64>>>, String>,
+) -> Result<Vec<(usize, f64)>, String> {
+    if omegas.len() < 2 {
+        return Ok(Vec::new());
+    }
+    let mids: Vec<f64> = omegas
+        .windows(2)
+        .map(|w| {
+            if w[0] > 0.0 {
+                (w[0] * w[1]).sqrt()
+            } else {
+                0.5 * (w[0] + w[1])
+            }
+        })
+        .collect();
+    let fine = midpoints(&mids)?;
+    let mut out = Vec::new();
+    for (o, coarse) in values.iter().enumerate() {
+        let mut both = Vec::with_capacity(2 * coarse.len());
+        for (k, v) in coarse.iter().enumerate() {
+            both.push(*v);
+            if k < mids.len() {
+                both.push(fine[o][k]);
+            }
+        }
+        let c = freq::unwrapped_phase_deg(coarse);
+        let f = freq::unwrapped_phase_deg(&both);
+        if let Some(k) = (0..c.len()).find(|&k| (c[k] - f[2 * k]).abs() > 1.0) {
+            out.push((o, omegas[k - 1]));
+        }
+    }
+    Ok(out)
+}
+
+/// Warn (stderr) where the grid is too coarse to unwrap the phase reliably.
+fn warn_coarse_unwraps(resp: &FreqResponse, found: &[(usize, f64)]) {
+    for &(o, w) in found {
+        eprintln!(
+            "warning: the phase of `{}` is unreliable from ω = {w} rad/s on: the grid is too coarse to unwrap it there (it turns by more than 180° between grid points); give more frequencies, e.g. --omega-range {}:{}:{}",
+            resp.outputs[o],
+            resp.omega[0],
+            resp.omega[resp.omega.len() - 1],
+            4 * resp.omega.len()
+        );
+    }
 }
 
 /// `blocksim linearize`.

@@ -93,6 +93,46 @@ const RESPONSES: &[Response] = &[
     },
 ];
 
+/// A frequency-response figure: `blocksim freq` with a Bode and a Nyquist plot.
+struct FreqFigure {
+    /// Output names of the Bode and the Nyquist plot, without `.svg`.
+    bode: &'static str,
+    nyquist: Option<&'static str>,
+    diagram: &'static str,
+    /// `--from NAME --to NAME` or `--loop NAME`.
+    from_to: Option<(&'static str, &'static str)>,
+    loop_at: Option<&'static str>,
+    omega_range: &'static str,
+}
+
+/// The frequency responses of the paper's loops.
+const FREQS: &[FreqFigure] = &[
+    FreqFigure {
+        bode: "fig03_bode_di_y",
+        nyquist: None,
+        diagram: "fig03_rm_dtc_dipdt.yaml",
+        from_to: Some(("d_i", "plant.y")),
+        loop_at: None,
+        omega_range: "2.5e-3:250:2000",
+    },
+    FreqFigure {
+        bode: "fig03_loop_bode",
+        nyquist: Some("fig03_loop_nyquist"),
+        diagram: "fig03_rm_dtc_dipdt.yaml",
+        from_to: None,
+        loop_at: Some("ctrl.u_s"),
+        omega_range: "1e-2:1e2:2000",
+    },
+    FreqFigure {
+        bode: "fig06_loop_bode",
+        nyquist: Some("fig06_loop_nyquist"),
+        diagram: "fig06_pid_2dof.yaml",
+        from_to: None,
+        loop_at: Some("CQ"),
+        omega_range: "1e-2:1e2:2000",
+    },
+];
+
 /// The diagram pictures: (output name without extension, diagram).
 const PICTURES: &[(&str, &str)] = &[
     ("fig01_feedforward_diagram", "fig01_feedforward.yaml"),
@@ -153,13 +193,60 @@ pub fn command(args: &GalleryArgs) -> Result<(), String> {
         .map_err(|e| format!("{}: {e}", r.name))?;
         written += 1;
     }
+    index.push_str("\n## Frequency responses\n\n");
+    for f in FREQS {
+        let Some(file) = diagram(f.diagram) else {
+            missing.push(format!("{} (needs {})", f.bode, f.diagram));
+            continue;
+        };
+        let bode = args.out.join(format!("{}.svg", f.bode));
+        let nyquist = f.nyquist.map(|n| args.out.join(format!("{n}.svg")));
+        let mut line = format!("blocksim freq {}", file.display());
+        if let Some((from, to)) = f.from_to {
+            line.push_str(&format!(" --from {from} --to {to}"));
+        }
+        if let Some(l) = f.loop_at {
+            line.push_str(&format!(" --loop {l}"));
+        }
+        line.push_str(&format!(
+            " --omega-range {} --plot {}",
+            f.omega_range,
+            bode.display()
+        ));
+        if let Some(n) = &nyquist {
+            line.push_str(&format!(" --nyquist {}", n.display()));
+        }
+        eprintln!("{line}");
+        let links: Vec<String> = std::iter::once(f.bode)
+            .chain(f.nyquist)
+            .map(|n| format!("[{n}.svg]({n}.svg)"))
+            .collect();
+        index.push_str(&format!("- {}: `{line}`\n", links.join(", ")));
+        let freq_args = crate::analysis::FreqArgs {
+            file: file.clone(),
+            from: f.from_to.map(|p| p.0.to_string()),
+            to: f.from_to.map(|p| vec![p.1.to_string()]).unwrap_or_default(),
+            loop_at: f.loop_at.map(str::to_string),
+            omega: Vec::new(),
+            omega_range: Some(f.omega_range.to_string()),
+            set: Vec::new(),
+            at: None,
+            out: None,
+            plot: Some(bode),
+            nyquist,
+            json: false,
+            quiet: true,
+        };
+        crate::analysis::freq_command(&freq_args).map_err(|e| format!("{}: {e}", f.bode))?;
+        written += 1 + f.nyquist.is_some() as usize;
+    }
     for (name, d) in PICTURES {
         let Some(file) = diagram(d) else {
             missing.push(format!("{name} (needs {d})"));
             continue;
         };
         let model = crate::load(&file, &[])?;
-        if index.ends_with(".svg`\n") && !index.contains("## Diagrams") {
+        if !index.contains("## Diagrams") {
             index.push_str("\n## Diagrams\n\n");
         }
         index.push_str(&format!(

@@ -2,7 +2,7 @@
 //! Everything else lives in the library crates.
 
 use std::fs;
-use std::io::{self, Write};
+use std::io;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -15,11 +15,13 @@ use blocksim_engine::record::CsvRecorder;
 use blocksim_engine::sim;
 
 mod analysis;
+mod figure;
 mod gallery;
 mod graph;
 mod live;
 mod output;
 mod plot;
+mod stdout;
 mod study;
 mod sweep;
 
@@ -27,7 +29,9 @@ mod sweep;
 #[command(
     name = "blocksim",
     version,
-    about = "Simulate continuous-time block diagrams written as YAML"
+    about = "Simulate continuous-time block diagrams written as YAML",
+    after_help = "`blocksim COMMAND --help` for a command's options. The diagram format, every command \
+                  with examples and the docs: README.md (and docs/) of the repository."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -38,7 +42,7 @@ struct Cli {
 enum Command {
     /// Simulate a diagram and write the recorded signals as CSV.
     Run(RunArgs),
-    /// Load and compile a diagram, then print what the engine will run (or every error).
+    /// Compile a diagram and print what the engine will run (or every error).
     Check {
         file: PathBuf,
         /// Override a parameter: NAME=EXPR (repeatable).
@@ -50,22 +54,21 @@ enum Command {
         /// Only this type.
         name: Option<String>,
     },
-    /// The virtual TOM1A rig: `blocksim rig serve [--tcp ADDR | --pty]`.
+    /// The virtual TOM1A rig: `rig serve [--tcp ADDR | --pty]`.
     Rig(live::RigArgs),
-    /// Draw a diagram as a block-diagram picture (SVG) or export it as Graphviz DOT.
+    /// Draw a diagram as a block-diagram picture (SVG) or Graphviz DOT.
     Graph(graph::GraphArgs),
-    /// Regenerate every figure (responses and diagram pictures) into docs/figures/.
+    /// Regenerate every figure of docs/figures/ (byte for byte).
     Gallery(gallery::GalleryArgs),
-    /// Frequency response from an input point to signals, or loop measures (--loop), exact for
-    /// transport delays.
+    /// Frequency response (Bode, Nyquist, step) or loop margins; delays exact.
     Freq(analysis::FreqArgs),
     /// Linearize at an operating point: state space with internal delays, as JSON.
     Linearize(analysis::LinearizeArgs),
-    /// Run a diagram over a parameter grid (in parallel) and tabulate performance measures.
+    /// Run a diagram over a parameter grid in parallel; tabulate measures.
     Sweep(sweep::SweepArgs),
-    /// Join the shard tables of `sweep --shard I/N` into the table of the whole sweep.
+    /// Join the shard tables of `sweep --shard I/N` into one table.
     Merge(sweep::MergeArgs),
-    /// The paper's controller comparisons: `study robustness` (Fig. 7, 8), `study fig14`.
+    /// The paper's comparisons: `study robustness` (Fig. 7, 8), `study fig14`.
     Study(study::StudyArgs),
 }
 
@@ -97,14 +100,16 @@ struct RunArgs {
     /// Fail when the solver has taken this many steps (a budget that bounds any run).
     #[arg(long = "max-steps")]
     max_steps: Option<u64>,
-    /// Print run statistics (steps, evaluations, wall time of compile and simulate) to stderr.
+    /// Print run statistics (steps, evaluations, wall time of compile and simulate) to stderr;
+    /// with --family, one report per run.
     #[arg(long)]
     stats: bool,
     #[command(flatten)]
     live: live::LiveArgs,
-    /// Draw the recorded signals as SVG, in the panels of the diagram's `plot:` section (one
-    /// panel with every recorded signal without one). The CSV then goes only to --out, if given.
-    #[arg(long, value_name = "FILE.svg")]
+    /// Draw the recorded signals in the panels of the diagram's `plot:` section (one panel with
+    /// every recorded signal without one); SVG, PNG or PDF by the extension. The CSV then goes
+    /// only to --out, if given.
+    #[arg(long, value_name = "FILE.svg|png|pdf")]
     plot: Option<PathBuf>,
     /// Run once per value (each as --set NAME=v), overlay the runs in --plot, write one CSV per
     /// run (--out base.csv -> base_NAME=v.csv).
@@ -141,6 +146,8 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of our stdout went away (`| head`): not a failure (src/stdout.rs).
+        Err(_) if stdout::closed() => ExitCode::SUCCESS,
         Err(message) => {
             eprintln!("error: {message}");
             ExitCode::FAILURE
@@ -185,7 +192,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             plot,
             title: None,
         };
-        let result = plot::run_family(
+        let reports = plot::run_family(
             &args.file,
             &args.set,
             args.family.as_deref(),
@@ -198,7 +205,12 @@ fn run(args: RunArgs) -> Result<(), String> {
             eprintln!("{report}");
         }
         rig.warn_if_unused();
-        return result;
+        if args.stats {
+            for r in reports.as_deref().unwrap_or_default() {
+                print_stats(r.label.as_deref(), r.compile, r.simulate, &r.stats);
+            }
+        }
+        return reports.map(|_| ());
     }
     let compile_started = std::time::Instant::now();
     let mut model = load(&args.set)?;
@@ -219,8 +231,7 @@ fn run(args: RunArgs) -> Result<(), String> {
     let run_started = std::time::Instant::now();
     let stats = match &args.out {
         None => {
-            let stdout = io::stdout().lock();
-            let mut recorder = CsvRecorder::new(io::BufWriter::new(stdout));
+            let mut recorder = CsvRecorder::new(io::BufWriter::new(stdout::Stdout));
             sim::simulate_with(&mut model, &options, &mut recorder, Some(&mut hook))
                 .map_err(|e| e.to_string())
         }
@@ -236,24 +247,35 @@ fn run(args: RunArgs) -> Result<(), String> {
     }
     let stats = stats?;
     if args.stats {
-        // Wall clock of this process's two phases (the run includes writing the rows).
-        eprintln!(
-            "compile {:.3} ms, simulate {:.3} ms",
-            compile_time.as_secs_f64() * 1e3,
-            run_time.as_secs_f64() * 1e3
-        );
-        eprintln!(
-            "{} accepted steps, {} rejected, {} events, {} breakpoints, {} rhs evaluations, {} output evaluations, {} rows",
-            stats.accepted_steps,
-            stats.rejected_steps,
-            stats.events,
-            stats.breakpoints,
-            stats.rhs_evaluations,
-            stats.output_evaluations,
-            stats.rows
-        );
+        print_stats(None, compile_time, run_time, &stats);
     }
     Ok(())
+}
+
+/// `--stats`: to stderr, the wall clock of a run's two phases (the run includes writing the
+/// rows) and the solver's counts; `label` names the run of a family.
+fn print_stats(
+    label: Option<&str>,
+    compile: std::time::Duration,
+    simulate: std::time::Duration,
+    stats: &sim::RunStats,
+) {
+    let prefix = label.map(|l| format!("{l}: ")).unwrap_or_default();
+    eprintln!(
+        "{prefix}compile {:.3} ms, simulate {:.3} ms",
+        compile.as_secs_f64() * 1e3,
+        simulate.as_secs_f64() * 1e3
+    );
+    eprintln!(
+        "{prefix}{} accepted steps, {} rejected, {} events, {} breakpoints, {} rhs evaluations, {} output evaluations, {} rows",
+        stats.accepted_steps,
+        stats.rejected_steps,
+        stats.events,
+        stats.breakpoints,
+        stats.rhs_evaluations,
+        stats.output_evaluations,
+        stats.rows
+    );
 }
 
 /// The run options: the file's, overridden by the command line.
@@ -427,9 +449,7 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
             names.join(", ")
         }
     );
-    io::stdout()
-        .write_all(out.as_bytes())
-        .map_err(|e| e.to_string())
+    stdout::write_all(out.as_bytes())
 }
 
 fn blocks(name: Option<&str>) -> Result<(), String> {
@@ -467,7 +487,5 @@ fn blocks(name: Option<&str>) -> Result<(), String> {
         out.push('\n');
     }
     let _ = fs::metadata(".");
-    io::stdout()
-        .write_all(out.as_bytes())
-        .map_err(|e| e.to_string())
+    stdout::write_all(out.as_bytes())
 }

@@ -1,11 +1,13 @@
-//! Plots of recorded signals as SVG (`blocksim run FILE --plot out.svg`).
+//! Plots of recorded signals (`blocksim run FILE --plot out.svg|png|pdf`).
 //!
 //! Why here and not in the engine: plotting is presentation, the engine only records. The CLI
 //! runs the diagram once (or once per `--family` value), keeps the rows in memory with a
 //! [`MemoryRecorder`] (teed with the CSV writer when `--out` is given), and draws the panels the
-//! diagram's `plot:` section asks for with `plotters` (SVG backend only, no font files: the SVG
-//! names a generic `sans-serif` font and the viewer renders it). Every panel shares the time
-//! axis of the run, so panels stacked vertically line up like the paper's figures.
+//! diagram's `plot:` section asks for (docs/plots.md): plotters draws the frames and ticks,
+//! src/figure.rs the curves (sub-pixel), the legends (beside each panel, never over the data)
+//! and the PNG/PDF rendering. Every panel shares the time axis of the run, so panels stacked
+//! vertically line up like the paper's figures. In a family, run `k` has colour `k` in every
+//! panel and a panel's `j`-th signal line style `j`.
 //!
 //! Without a `plot:` section there is one panel with every recorded signal. A plot signal that
 //! is not recorded is an error naming it and the recorded ones: nothing is drawn from a guess.
@@ -21,7 +23,7 @@ use blocksim_engine::record::{CsvRecorder, MemoryRecorder, Recorder};
 use blocksim_engine::sim;
 use blocksim_engine::spec::{PanelSpec, PlotSpec};
 
-use crate::output;
+use crate::{figure, output};
 
 /// One simulated run to draw: its rows and, in a family, the label of its value (`Km=0.8`).
 pub struct PlotRun {
@@ -104,52 +106,53 @@ pub fn run_to_memory(
     options: &SimOptions,
     csv: Option<&Path>,
     hook: Option<&mut dyn sim::RunHook>,
-) -> Result<MemoryRecorder, String> {
+) -> Result<(MemoryRecorder, sim::RunStats), String> {
     let mut memory = MemoryRecorder::new();
-    match csv {
-        None => {
-            sim::simulate_with(model, options, &mut memory, hook).map_err(|e| e.to_string())?;
-        }
+    let stats = match csv {
+        None => sim::simulate_with(model, options, &mut memory, hook).map_err(|e| e.to_string())?,
         Some(path) => output::write_atomically(path, |file| {
             let mut csv = CsvRecorder::new(io::BufWriter::new(file));
             let mut tee = Tee {
                 a: &mut csv,
                 b: &mut memory,
             };
-            sim::simulate_with(model, options, &mut tee, hook).map_err(|e| e.to_string())?;
-            Ok(())
+            sim::simulate_with(model, options, &mut tee, hook).map_err(|e| e.to_string())
         })?,
-    }
-    Ok(memory)
+    };
+    Ok((memory, stats))
 }
 
-/// Check that every plot signal is recorded. The error names the file, the signal and the
-/// recorded signals.
+/// Check the `plot:` section against the recorded signals: every plot signal recorded, limits
+/// `[lo, hi]` with `lo < hi`, labels only for the panel's signals. The error names the file,
+/// the panel and the field, and says what would be valid.
 pub fn check_signals(
     file: &Path,
     spec: Option<&PlotSpec>,
     recorded: &[String],
 ) -> Result<(), String> {
     let Some(spec) = spec else { return Ok(()) };
+    let f = file.display();
     if spec.panels.is_empty() {
         return Err(format!(
-            "{}: plot: `panels` is empty; give at least one panel",
-            file.display()
+            "{f}: plot: `panels` is empty; give at least one panel"
         ));
     }
+    let check_limits = |what: &str, lim: Option<[f64; 2]>| match lim {
+        Some([lo, hi]) if !(lo.is_finite() && hi.is_finite() && lo < hi) => Err(format!(
+            "{f}: plot: {what} [{lo}, {hi}]: expected [lo, hi] with finite lo < hi, e.g. [0, 30]"
+        )),
+        _ => Ok(()),
+    };
+    check_limits("xlim", spec.xlim)?;
     for (k, panel) in spec.panels.iter().enumerate() {
         if panel.signals.is_empty() {
-            return Err(format!(
-                "{}: plot: panel {} has no signals",
-                file.display(),
-                k + 1
-            ));
+            return Err(format!("{f}: plot: panel {} has no signals", k + 1));
         }
+        check_limits(&format!("panel {} ylim", k + 1), panel.ylim)?;
         for s in &panel.signals {
             if !recorded.iter().any(|r| r == s) {
                 return Err(format!(
-                    "{}: plot: signal `{s}` (panel {}) is not recorded; recorded: {}{}",
-                    file.display(),
+                    "{f}: plot: signal `{s}` (panel {}) is not recorded; recorded: {}{}",
                     k + 1,
                     if recorded.is_empty() {
                         "nothing".to_string()
@@ -160,12 +163,17 @@ pub fn check_signals(
                 ));
             }
         }
+        if let Some(s) = panel.labels.keys().find(|l| !panel.signals.contains(l)) {
+            return Err(format!(
+                "{f}: plot: panel {} labels `{s}`, which is not one of its signals ({}){}",
+                k + 1,
+                panel.signals.join(", "),
+                blocksim_engine::suggest::did_you_mean(s, panel.signals.iter().map(String::as_str))
+            ));
+        }
     }
     Ok(())
 }
-
-/// One drawn line: legend, colour, points.
-type Series = (String, RGBColor, Vec<(f64, f64)>);
 
 /// The y range of a panel: the finite values' span with 6 % margins; a flat or empty panel
 /// gets ±1 around its value (or [-1, 1]) so the axis still has ticks.
@@ -185,23 +193,113 @@ pub(crate) fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
-/// Line colours: the Tableau 10 palette (distinct, readable on white, colour-blind friendlier
-/// than pure RGB).
-pub(crate) const PALETTE: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-];
+/// The mesh style every blocksim chart uses: light grid, readable labels in the shared font,
+/// tick labels without floating-point noise.
+pub(crate) fn style_mesh<'m, 'a, 'b, DB, X, Y>(
+    mesh: &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>
+where
+    DB: DrawingBackend,
+    X: plotters::coord::ranged1d::Ranged<ValueType = f64>
+        + plotters::coord::ranged1d::ValueFormatter<f64>,
+    Y: plotters::coord::ranged1d::Ranged<ValueType = f64>
+        + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    mesh.light_line_style(RGBColor(246, 246, 246))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 15))
+}
+
+/// One panel's curves and legend, before drawing.
+struct PanelDrawing {
+    curves: Vec<figure::Curve>,
+    legend: Vec<figure::Entry>,
+}
+
+/// What to draw in one panel. Without a family each signal has its own colour, solid. In a
+/// family colour `k` is run `k` in every panel and line style `j` the panel's `j`-th signal
+/// that the runs change; a signal the family does not change (a setpoint) is drawn once, in
+/// black or grey, with a style of its own among those.
+fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<PanelDrawing, String> {
+    let first = &runs[0];
+    let family = runs.len() > 1 || first.label.is_some();
+    let (mut curves, mut legend) = (Vec::new(), Vec::new());
+    let (mut varying, mut neutral) = (0, 0);
+    for (j, signal) in panel.signals.iter().enumerate() {
+        let name = panel.labels.get(signal).unwrap_or(signal).clone();
+        let points = |run: &PlotRun| -> Result<Vec<(f64, f64)>, String> {
+            let column = run.data.column(signal).ok_or_else(|| {
+                format!(
+                    "{}: plot: signal `{signal}` is not recorded",
+                    file.display()
+                )
+            })?;
+            Ok(run
+                .data
+                .t
+                .iter()
+                .copied()
+                .zip(column.iter().copied())
+                .collect())
+        };
+        if !family {
+            let colour = figure::PALETTE[j % figure::PALETTE.len()];
+            curves.push(figure::Curve {
+                title: name.clone(),
+                points: points(first)?,
+                colour,
+                width: 1.8,
+                dash: figure::Dash::Solid,
+            });
+            legend.push(figure::Entry::line(name, colour, figure::Dash::Solid));
+            continue;
+        }
+        let same = runs.iter().all(|r| {
+            r.data.t == first.data.t && r.data.column(signal) == first.data.column(signal)
+        });
+        if same {
+            let colour = figure::NEUTRAL[neutral % figure::NEUTRAL.len()];
+            let dash = figure::Dash::ALL[neutral % figure::Dash::ALL.len()];
+            neutral += 1;
+            curves.push(figure::Curve {
+                title: name.clone(),
+                points: points(first)?,
+                colour,
+                width: 1.4,
+                dash,
+            });
+            legend.push(figure::Entry::line(name, colour, dash));
+        } else {
+            let dash = figure::Dash::ALL[varying % figure::Dash::ALL.len()];
+            varying += 1;
+            for (k, run) in runs.iter().enumerate() {
+                curves.push(figure::Curve {
+                    title: format!("{name} ({})", run.label.as_deref().unwrap_or("")),
+                    points: points(run)?,
+                    colour: figure::PALETTE[k % figure::PALETTE.len()],
+                    width: 1.8,
+                    dash,
+                });
+            }
+            legend.push(figure::Entry::line(name, RGBColor(60, 60, 60), dash));
+        }
+    }
+    if family {
+        legend.push(figure::Entry::heading("runs"));
+        for (k, run) in runs.iter().enumerate() {
+            legend.push(figure::Entry::line(
+                run.label.as_deref().unwrap_or("run"),
+                figure::PALETTE[k % figure::PALETTE.len()],
+                figure::Dash::Solid,
+            ));
+        }
+    }
+    Ok(PanelDrawing { curves, legend })
+}
 
 /// Draw the runs as an SVG document: one panel per `plot:` panel (or one with every recorded
-/// signal), stacked, sharing the time axis; in a family every run of a signal is overlaid.
+/// signal), stacked, sharing the time axis, each with its legend in a column to its right.
 pub fn render_svg(
     file: &Path,
     title: &str,
@@ -226,167 +324,101 @@ pub fn render_svg(
                 ));
             }
             default_panel = [PanelSpec {
-                title: None,
                 signals: first.data.names.clone(),
-                xlabel: Some("t".into()),
-                ylabel: None,
+                ..Default::default()
             }];
             (&default_panel[..], title.to_string())
         }
     };
-    let width = spec.and_then(|s| s.width).unwrap_or(900).clamp(200, 8000);
+    let drawings: Vec<PanelDrawing> = panels
+        .iter()
+        .map(|p| panel_drawing(p, runs, file))
+        .collect::<Result<_, _>>()?;
+    let legend_w = drawings
+        .iter()
+        .map(|d| figure::legend_width(&d.legend))
+        .max()
+        .unwrap_or(0);
+    let width = spec
+        .and_then(|s| s.width)
+        .unwrap_or(760 + legend_w)
+        .clamp(200, 8000);
     let height = spec
         .and_then(|s| s.height)
         .unwrap_or(60 + 280 * panels.len() as u32)
         .clamp(150, 8000);
 
-    let (t0, t1) = runs
-        .iter()
-        .flat_map(|r| r.data.t.iter().copied())
-        .filter(|t| t.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
-            (a.min(t), b.max(t))
-        });
-    let (t0, t1) = if t0.is_finite() && t1 > t0 {
-        (t0, t1)
-    } else {
-        (0.0, 1.0)
+    let (t0, t1) = match spec.and_then(|s| s.xlim) {
+        Some([lo, hi]) => (lo, hi),
+        None => {
+            let (a, b) = runs
+                .iter()
+                .flat_map(|r| r.data.t.iter().copied())
+                .filter(|t| t.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+                    (a.min(t), b.max(t))
+                });
+            if a.is_finite() && b > a {
+                (a, b)
+            } else {
+                (0.0, 1.0)
+            }
+        }
     };
 
     let mut svg = String::new();
+    let mut overlay = figure::Overlay::default();
     {
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
         let err = |e: DrawingAreaErrorKind<_>| format!("{}: drawing the plot: {e}", file.display());
         root.fill(&WHITE).map_err(err)?;
         let root = root.titled(&title, ("sans-serif", 20)).map_err(err)?;
         let areas = root.split_evenly((panels.len(), 1));
-        for (panel, area) in panels.iter().zip(&areas) {
-            // The series of this panel: (legend, colour, points).
-            let mut series: Vec<Series> = Vec::new();
-            for signal in &panel.signals {
-                // A signal the family does not change (a setpoint) is drawn once, unlabelled.
-                let same = runs.iter().all(|r| {
-                    r.data.t == first.data.t && r.data.column(signal) == first.data.column(signal)
-                });
-                for run in runs.iter().take(if same { 1 } else { runs.len() }) {
-                    let column = run.data.column(signal).ok_or_else(|| {
-                        format!(
-                            "{}: plot: signal `{signal}` is not recorded",
-                            file.display()
-                        )
-                    })?;
-                    let points = thin(&run.data.t, column, (t1 - t0) / width as f64);
-                    let legend = match (&run.label, same) {
-                        (Some(l), false) => format!("{signal} ({l})"),
-                        _ => signal.clone(),
-                    };
-                    series.push((legend, PALETTE[series.len() % PALETTE.len()], points));
-                }
-            }
-            let (lo, hi) = padded_range(series.iter().flat_map(|s| s.2.iter().map(|p| p.1)));
+        for ((panel, drawing), area) in panels.iter().zip(&drawings).zip(&areas) {
+            let (lo, hi) = match panel.ylim {
+                Some([lo, hi]) => (lo, hi),
+                None => padded_range(drawing.curves.iter().flat_map(|c| {
+                    c.points
+                        .iter()
+                        .filter(|p| p.0 >= t0 && p.0 <= t1)
+                        .map(|p| p.1)
+                })),
+            };
             let mut chart = ChartBuilder::on(area)
                 .caption(panel.title.as_deref().unwrap_or(""), ("sans-serif", 16))
-                .margin(12)
-                .x_label_area_size(36)
-                .y_label_area_size(60)
+                .margin(10)
+                .margin_right(legend_w + 14)
+                .x_label_area_size(42)
+                .y_label_area_size(66)
                 .build_cartesian_2d(t0..t1, lo..hi)
                 .map_err(err)?;
-            chart
-                .configure_mesh()
+            let (xspan, yspan) = (t1 - t0, hi - lo);
+            style_mesh(&mut chart.configure_mesh())
                 .x_desc(panel.xlabel.as_deref().unwrap_or("t"))
                 .y_desc(panel.ylabel.as_deref().unwrap_or(""))
-                .light_line_style(RGBColor(235, 235, 235))
-                .bold_line_style(RGBColor(210, 210, 210))
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 14))
+                .x_labels(10)
+                .y_labels(7)
+                .x_label_formatter(&|v| figure::tick_text(*v, xspan))
+                .y_label_formatter(&|v| figure::tick_text(*v, yspan))
                 .draw()
                 .map_err(err)?;
-            for (legend, colour, points) in series {
-                chart
-                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                    .map_err(err)?
-                    .label(legend)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2))
-                    });
-            }
-            crate::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+            let frame = figure::Frame::new(
+                chart.plotting_area().get_pixel_range(),
+                figure::Scale {
+                    lo: t0,
+                    hi: t1,
+                    log: false,
+                },
+                figure::Scale { lo, hi, log: false },
+            );
+            overlay.curves(&frame, &drawing.curves);
+            overlay.legend(frame.right + 14.0, frame.top, &drawing.legend);
         }
         root.present().map_err(err)?;
     }
-    Ok(svg)
+    Ok(overlay.finish(svg))
 }
 
-/// The legend box every blocksim plot uses (white, translucent, grey border), at `position`.
-pub fn draw_legend<'a, DB, CT>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    position: SeriesLabelPosition,
-) -> Result<(), String>
-where
-    DB: DrawingBackend + 'a,
-    CT: CoordTranslate,
-{
-    chart
-        .configure_series_labels()
-        .position(position)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(|e| format!("drawing the legend: {e}"))
-}
-
-/// The finite points of a series, thinned for drawing: within each time bucket of width `dt`
-/// (a fraction of a pixel) only the first, lowest, highest and last points are kept, so the
-/// drawn curve is the same (jumps and peaks included) while the SVG stays small.
-fn thin(t: &[f64], v: &[f64], dt: f64) -> Vec<(f64, f64)> {
-    let points: Vec<(f64, f64)> = t
-        .iter()
-        .copied()
-        .zip(v.iter().copied())
-        .filter(|(t, v)| t.is_finite() && v.is_finite())
-        .collect();
-    if dt.is_nan() || dt <= 0.0 || points.len() < 8 {
-        return points;
-    }
-    let mut out = Vec::with_capacity(points.len().min(4096));
-    let mut start = 0;
-    while start < points.len() {
-        let bucket = (points[start].0 / dt).floor();
-        let mut end = start + 1;
-        while end < points.len() && (points[end].0 / dt).floor() == bucket {
-            end += 1;
-        }
-        let chunk = &points[start..end];
-        let lo = (0..chunk.len())
-            .min_by(|&a, &b| chunk[a].1.total_cmp(&chunk[b].1))
-            .unwrap_or(0);
-        let hi = (0..chunk.len())
-            .max_by(|&a, &b| chunk[a].1.total_cmp(&chunk[b].1))
-            .unwrap_or(0);
-        let mut keep = vec![0, lo, hi, chunk.len() - 1];
-        keep.sort_unstable();
-        keep.dedup();
-        out.extend(keep.into_iter().map(|i| chunk[i]));
-        start = end;
-    }
-    out
-}
-
-/// Write `svg` to `path` atomically.
-pub fn write_svg(path: &Path, svg: &str) -> Result<(), String> {
-    output::write_atomically(path, |mut file| {
-        use io::Write as _;
-        file.write_all(svg.as_bytes())
-            .and_then(|()| file.flush())
-            .map_err(|e| format!("{}: cannot write: {e}", path.display()))
-    })
-}
-
-/// `blocksim run FILE [--family NAME=v1,...] [--plot out.svg] [--out base.csv]`: run once per
-/// family value (or once), write one CSV per run when `--out` is given, and the plot when
-/// `--plot` is given. `configure` turns a compiled model into its run options (the command
-/// line's `--stop`, `--solver`, ...). `title`, if given, replaces the plot's title.
 /// Where a family of runs goes: CSV base name, plot file, a title replacing the file's.
 #[derive(Clone, Copy, Default)]
 pub struct Targets<'a> {
@@ -395,6 +427,18 @@ pub struct Targets<'a> {
     pub title: Option<&'a str>,
 }
 
+/// What one run of a family cost, for `--stats`.
+pub struct RunReport {
+    pub label: Option<String>,
+    pub compile: std::time::Duration,
+    pub simulate: std::time::Duration,
+    pub stats: sim::RunStats,
+}
+
+/// `blocksim run FILE [--family NAME=v1,...] [--plot out.svg|png|pdf] [--out base.csv]`: run
+/// once per family value (or once), write one CSV per run when `--out` is given, and the plot
+/// when `--plot` is given. `configure` turns a compiled model into its run options (the
+/// command line's `--stop`, `--solver`, ...). Returns what each run cost.
 pub fn run_family(
     file: &Path,
     sets: &[String],
@@ -403,7 +447,7 @@ pub fn run_family(
     load: &dyn Fn(&[String]) -> Result<Model, String>,
     configure: &dyn Fn(&Model) -> Result<SimOptions, String>,
     mut hook: Option<&mut dyn sim::RunHook>,
-) -> Result<(), String> {
+) -> Result<Vec<RunReport>, String> {
     let Targets {
         out,
         plot,
@@ -411,13 +455,20 @@ pub fn run_family(
     } = targets;
     let family = family.map(Family::parse).transpose()?;
     if family.is_some() && out.is_none() && plot.is_none() {
-        return Err("--family needs --out base.csv (one CSV per value) or --plot FILE.svg".into());
+        return Err(
+            "--family needs --out base.csv (one CSV per value) or --plot FILE.svg|png|pdf".into(),
+        );
+    }
+    // An unknown figure format fails before anything runs.
+    if let Some(path) = plot {
+        figure::Format::of(path).map_err(|e| format!("--plot {e}"))?;
     }
     let values: Vec<Option<String>> = match &family {
         Some(f) => f.values.iter().cloned().map(Some).collect(),
         None => vec![None],
     };
     let mut runs = Vec::with_capacity(values.len());
+    let mut reports = Vec::with_capacity(values.len());
     let mut title = String::new();
     let mut plot_spec = None;
     for value in values {
@@ -429,7 +480,9 @@ pub fn run_family(
             }
             _ => None,
         };
+        let compile_started = std::time::Instant::now();
         let mut model = load(&sets)?;
+        let compile = compile_started.elapsed();
         let options = configure(&model)?;
         if model.record.is_empty() {
             return Err(format!(
@@ -451,7 +504,8 @@ pub fn run_family(
             (Some(base), None) => Some(base.to_path_buf()),
             (None, _) => None,
         };
-        let data = run_to_memory(
+        let run_started = std::time::Instant::now();
+        let (data, stats) = run_to_memory(
             &mut model,
             &options,
             csv.as_deref(),
@@ -464,6 +518,12 @@ pub fn run_family(
             Some(l) => format!("{e} (run with {l})"),
             None => e,
         })?;
+        reports.push(RunReport {
+            label: label.clone(),
+            compile,
+            simulate: run_started.elapsed(),
+            stats,
+        });
         runs.push(PlotRun { label, data });
     }
     if let (Some(t), Some(spec)) = (title_override, plot_spec.as_mut()) {
@@ -472,9 +532,9 @@ pub fn run_family(
     let title = title_override.map(str::to_string).unwrap_or(title);
     if let Some(path) = plot {
         let svg = render_svg(file, &title, plot_spec.as_ref(), &runs)?;
-        write_svg(path, &svg)?;
+        figure::write(path, &svg)?;
     }
-    Ok(())
+    Ok(reports)
 }
 
 #[cfg(test)]

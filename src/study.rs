@@ -24,7 +24,7 @@ use plotters::prelude::*;
 
 use blocksim_engine::metrics::{parse_metric, trajectory_length, MetricSpec};
 
-use crate::plot::PALETTE;
+use crate::figure::{self, PALETTE};
 use crate::sweep::{number_text, render_csv, run_jobs, value_text, write_text, Job, Outcome};
 
 /// Arguments of `blocksim study`.
@@ -227,7 +227,8 @@ pub fn robustness(c: &Common) -> Result<(), String> {
 type Trace<'a> = (&'a str, Vec<(f64, f64)>);
 
 /// One trace per controller in the (ξ, IAE) plane, ξ on a log axis (the controllers' ξ span
-/// decades); the first point of each trace (a = -0.2) is marked with a larger dot.
+/// decades); the first point of each trace (a = -0.2) is marked with a larger dot. The legend
+/// is a column right of the data area.
 fn plane_svg(title: &str, xlabel: &str, traces: &[Trace]) -> Result<String, String> {
     let pts = || traces.iter().flat_map(|(_, p)| p.iter());
     let (x0, x1) = pts().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
@@ -242,56 +243,78 @@ fn plane_svg(title: &str, xlabel: &str, traces: &[Trace]) -> Result<String, Stri
         (1e-3, 1.0)
     };
     let (y0, y1) = if y0.is_finite() && y1 > y0 {
-        // Head room above the traces for the legend.
-        let m = 0.08 * (y1 - y0);
-        (y0 - m, y1 + 5.0 * m)
+        let m = 0.06 * (y1 - y0);
+        (y0 - m, y1 + m)
     } else {
         (0.0, 1.0)
     };
+    let mut legend: Vec<figure::Entry> = traces
+        .iter()
+        .enumerate()
+        .map(|(k, (label, _))| {
+            figure::Entry::line(*label, PALETTE[k % PALETTE.len()], figure::Dash::Solid)
+        })
+        .collect();
+    legend.push(figure::Entry::heading("large dot: a = -0.2"));
+    let legend_w = figure::legend_width(&legend);
     let mut svg = String::new();
+    let mut overlay = figure::Overlay::default();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (760 + legend_w, 560)).into_drawing_area();
         let err = |e: DrawingAreaErrorKind<_>| format!("drawing {title}: {e}");
         root.fill(&WHITE).map_err(err)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 18))
             .margin(16)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
+            .margin_right(legend_w + 16)
+            .x_label_area_size(44)
+            .y_label_area_size(66)
             .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
             .map_err(err)?;
-        chart
-            .configure_mesh()
+        let yspan = y1 - y0;
+        crate::plot::style_mesh(&mut chart.configure_mesh())
             .x_desc(format!("{xlabel} (log scale)"))
             .y_desc("IAE")
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(210, 210, 210))
-            .label_style(("sans-serif", 12))
-            .axis_desc_style(("sans-serif", 14))
+            .y_labels(8)
+            .x_label_formatter(&|v| figure::tick_text(*v, v.abs()))
+            .y_label_formatter(&|v| figure::tick_text(*v, yspan))
             .draw()
             .map_err(err)?;
-        for (k, (label, points)) in traces.iter().enumerate() {
-            let colour = PALETTE[k % PALETTE.len()];
-            chart
-                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
-                .map_err(err)?
-                .label(*label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2))
-                });
-            chart
-                .draw_series(
-                    points
-                        .iter()
-                        .enumerate()
-                        .map(|(i, p)| Circle::new(*p, if i == 0 { 5 } else { 3 }, colour.filled())),
-                )
-                .map_err(err)?;
+        let frame = figure::Frame::new(
+            chart.plotting_area().get_pixel_range(),
+            figure::Scale {
+                lo: x0,
+                hi: x1,
+                log: true,
+            },
+            figure::Scale {
+                lo: y0,
+                hi: y1,
+                log: false,
+            },
+        );
+        let curves: Vec<figure::Curve> = traces
+            .iter()
+            .enumerate()
+            .map(|(k, (label, points))| figure::Curve {
+                title: label.to_string(),
+                points: points.clone(),
+                colour: PALETTE[k % PALETTE.len()],
+                dash: figure::Dash::Solid,
+                width: 1.8,
+            })
+            .collect();
+        overlay.curves(&frame, &curves);
+        for (k, (_, points)) in traces.iter().enumerate() {
+            for (i, p) in points.iter().enumerate() {
+                let radius = if i == 0 { 5.0 } else { 3.0 };
+                overlay.dot(frame.pixel(*p), radius, PALETTE[k % PALETTE.len()]);
+            }
         }
-        crate::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        overlay.legend(frame.right + 16.0, frame.top, &legend);
         root.present().map_err(err)?;
     }
-    Ok(svg)
+    Ok(overlay.finish(svg))
 }
 
 /// The Fig. 14 windows: setpoint step at 150 s, fan (disturbance) step at 250 s, end at 350 s.

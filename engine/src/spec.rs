@@ -111,6 +111,9 @@ pub struct PlotSpec {
     pub width: Option<u32>,
     #[serde(default)]
     pub height: Option<u32>,
+    /// The time axis of every panel, `[lo, hi]` (default: the run's span).
+    #[serde(default)]
+    pub xlim: Option<[f64; 2]>,
     pub panels: Vec<PanelSpec>,
 }
 
@@ -125,4 +128,10 @@ pub struct PanelSpec {
     pub xlabel: Option<String>,
     #[serde(default)]
     pub ylabel: Option<String>,
+    /// The y axis, `[lo, hi]` (default: the curves' span with margins).
+    #[serde(default)]
+    pub ylim: Option<[f64; 2]>,
+    /// Legend texts of signals, `{plant.y: "y (plant)"}` (default: the signal's name).
+    #[serde(default)]
+    pub labels: IndexMap<String, String>,
 }
