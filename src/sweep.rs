@@ -32,8 +32,29 @@ use crate::output::write_atomically;
 /// The most runs one sweep may have (a guard against a typo such as `0:1e-9:1`).
 pub const MAX_RUNS: usize = 10_000_000;
 
+/// The metric language, for `blocksim sweep --help` (docs/sweeps.md has the same list).
+pub const METRIC_HELP: &str = "\
+Metrics (--metric EXPR), on recorded signal names or numbers, with an optional window:
+  iae(w,y)                 integral of |w - y| dt (29)
+  ise(w,y)                 integral of (w - y)^2 dt
+  tv(u)                    total variation, sum of |u(k+1) - u(k)|
+  tv0(y)                   deviation from monotonicity (30): TV(y) - |y(end) - y(start)|
+  tv2(u)                   deviation from the two-pulse shape (31)
+  overshoot(y[,w])         overshoot in % of the step from y(t0) to the target: w at the
+                           window end (default: y at the window end); overshoot_abs(y[,w])
+                           the same in y's units
+  settling(y[,w[,band]])   time from the window start after which y stays within
+                           target ± band·|step| (band default 0.02)
+  rise(y[,w[,lo,hi]])      time from lo to hi of the step (default 0.1, 0.9)
+  max(y), min(y), final(y) largest, smallest and last value
+Window: EXPR@t0:t1 (either edge may be left out: @10: or @:20); default: the whole run.
+Arguments are signal names as `blocksim run` records them (plant.y, ctrl.u) or numbers
+(iae(1,y) against the constant 1). Every metric signal is checked before any run.
+Examples: --metric 'iae(w,plant.y)@1:20' --metric 'tv2(ctrl.u)' --metric 'settling(y,w,0.05)'";
+
 /// Arguments of `blocksim sweep`.
 #[derive(Args)]
+#[command(after_long_help = METRIC_HELP)]
 pub struct SweepArgs {
     /// The diagram.
     pub file: PathBuf,
@@ -45,7 +66,8 @@ pub struct SweepArgs {
     /// used by `uniform_noise` blocks as `seed: seed`).
     #[arg(long, value_name = "K")]
     pub seeds: Option<usize>,
-    /// A performance measure, e.g. `iae(w,plant.y)@1:20` (repeatable; one column each).
+    /// A performance measure, e.g. `iae(w,plant.y)@1:20` (repeatable; one column each); the
+    /// whole language under `blocksim sweep --help`.
     #[arg(long = "metric", value_name = "EXPR", required = true)]
     pub metric: Vec<String>,
     /// The CSV table (written atomically).
@@ -474,6 +496,7 @@ pub fn command(args: &SweepArgs) -> Result<(), String> {
             ));
         }
     }
+    check_metric_signals(&args.file, &sets, &grid, &args.metric, &metrics)?;
     let total = grid.len()?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let range = match shard {
@@ -519,12 +542,65 @@ pub fn command(args: &SweepArgs) -> Result<(), String> {
         })
         .collect();
     write_text(&args.out, &render_csv(&header, &rows))?;
+    if failed > 0 && failed == rows.len() {
+        let first = outcomes
+            .iter()
+            .find_map(|o| o.error.as_deref())
+            .unwrap_or_default();
+        return Err(format!(
+            "every one of the {failed} runs failed (the first: {first}); the table with each run's error is {}",
+            args.out.display()
+        ));
+    }
     if failed > 0 {
         eprintln!(
             "warning: {failed} of {} runs reported an error (see the `error` column of {})",
             rows.len(),
             args.out.display()
         );
+    }
+    Ok(())
+}
+
+/// Check, before any run, that every metric reads signals the diagram records: compile it once
+/// (with the `--set` overrides, else also the first grid point) and compare the metrics'
+/// signals with its recorded names. A diagram that does not compile at all is left to the runs,
+/// which report their own errors.
+fn check_metric_signals(
+    file: &Path,
+    sets: &[(String, String)],
+    grid: &Grid,
+    texts: &[String],
+    metrics: &[MetricSpec],
+) -> Result<(), String> {
+    let registry = blocksim::registry();
+    let mut first_point = sets.to_vec();
+    if grid.len().unwrap_or(0) > 0 {
+        for (a, v) in grid.axes.iter().zip(grid.point(0)) {
+            first_point.push((a.name.clone(), v.to_string()));
+        }
+    }
+    let model = match compile_file(file, sets, &registry)
+        .or_else(|_| compile_file(file, &first_point, &registry))
+    {
+        Ok(m) => m,
+        Err(_) => return Ok(()),
+    };
+    let recorded: Vec<&str> = model.record.iter().map(|(n, _)| n.as_str()).collect();
+    for (text, m) in texts.iter().zip(metrics) {
+        if let Some(s) = m.signals().into_iter().find(|s| !recorded.contains(s)) {
+            return Err(format!(
+                "--metric {}: signal `{s}` is not recorded by {} (its `record:` list); recorded: {}{}",
+                text.trim(),
+                file.display(),
+                if recorded.is_empty() {
+                    "nothing".to_string()
+                } else {
+                    recorded.join(", ")
+                },
+                blocksim_engine::suggest::did_you_mean(s, recorded.iter().copied())
+            ));
+        }
     }
     Ok(())
 }
