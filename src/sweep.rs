@@ -496,9 +496,9 @@ pub fn command(args: &SweepArgs) -> Result<(), String> {
             ));
         }
     }
-    check_metric_signals(&args.file, &sets, &grid, &args.metric, &metrics)?;
     let total = grid.len()?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    check_metric_signals(&args.file, &sets, &grid, &args.metric, &metrics)?;
     let range = match shard {
         Some((i, n)) => shard_range(i, n, total),
         None => 0..total,
@@ -542,13 +542,17 @@ pub fn command(args: &SweepArgs) -> Result<(), String> {
         })
         .collect();
     write_text(&args.out, &render_csv(&header, &rows))?;
-    if failed > 0 && failed == rows.len() {
+    // A run failed when it gave no value at all (it did not compile, the solver gave up, or no
+    // metric could be evaluated); a sweep of only such runs is a failure of the command.
+    let void = |o: &Outcome| o.error.is_some() && o.values.iter().all(Option::is_none);
+    if !outcomes.is_empty() && outcomes.iter().all(void) {
         let first = outcomes
             .iter()
             .find_map(|o| o.error.as_deref())
             .unwrap_or_default();
         return Err(format!(
-            "every one of the {failed} runs failed (the first: {first}); the table with each run's error is {}",
+            "every one of the {} runs failed (the first: {first}); the table with each run's error is {}",
+            outcomes.len(),
             args.out.display()
         ));
     }

@@ -144,3 +144,80 @@ fn merge_rejects_missing_duplicate_and_mismatched_shards() {
         assert!(stderr(&r).contains(expect), "{expect}: {}", stderr(&r));
     }
 }
+
+#[test]
+fn a_metric_on_an_unrecorded_signal_is_an_error_before_any_run() {
+    let out = tmp("unrecorded.csv");
+    let o = blocksim(&[
+        "sweep",
+        "diagrams/study/pid_2dof_noise.yaml",
+        "--grid",
+        "a=-0.1,0.1",
+        "--metric",
+        "iae(w,plant.y)",
+        "--metric",
+        "tv2(plant.yy)",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    // The metric, the signal, the file, what is recorded (the file's `record:` list) and the
+    // near match.
+    assert!(err.contains("--metric tv2(plant.yy)"), "{err}");
+    assert!(err.contains("`plant.yy` is not recorded"), "{err}");
+    assert!(err.contains("diagrams/study/pid_2dof_noise.yaml"), "{err}");
+    assert!(err.contains("recorded: w, plant.y, y_meas, CQ"), "{err}");
+    assert!(err.contains("did you mean 'plant.y'"), "{err}");
+    assert!(!out.exists(), "nothing written");
+}
+
+/// Every run of this sweep fails outright: `noise_Ts` must be > 0 (a compile error in each).
+#[test]
+fn a_sweep_whose_every_run_fails_exits_non_zero_with_its_table() {
+    let out = tmp("all_failed.csv");
+    let o = blocksim(&[
+        "sweep",
+        "diagrams/study/pid_2dof_noise.yaml",
+        "--grid",
+        "noise_Ts=-1,-2",
+        "--metric",
+        "iae(w,plant.y)",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("every one of the 2 runs failed"), "{err}");
+    assert!(err.contains("sample_time"), "the first run's reason: {err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    assert!(
+        lines[1].starts_with("-1,,") && lines[2].starts_with("-2,,"),
+        "{text}"
+    );
+}
+
+/// Every metric the parser knows (engine's `METRIC_NAMES`) is described in `sweep --help` and
+/// in docs/sweeps.md, so a new metric cannot go undocumented.
+#[test]
+fn sweep_help_and_docs_list_the_whole_metric_language() {
+    let o = blocksim(&["sweep", "--help"]);
+    assert!(o.status.success());
+    let help = String::from_utf8_lossy(&o.stdout);
+    let docs =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/sweeps.md")).unwrap();
+    for m in blocksim_engine::metrics::METRIC_NAMES {
+        let call = &m[..m.find('(').unwrap() + 1];
+        assert!(
+            help.contains(call),
+            "`{call}` missing from sweep --help:\n{help}"
+        );
+        assert!(
+            docs.contains(&format!("`{call}")),
+            "`{call}` missing from docs/sweeps.md"
+        );
+    }
+    assert!(help.contains("EXPR@t0:t1") && docs.contains("EXPR@t0:t1"));
+}
