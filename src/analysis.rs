@@ -212,8 +212,8 @@ pub fn freq_command(args: &FreqArgs) -> Result<(), String> {
                 outputs: vec!["L".into(), "S".into(), "T".into()],
                 values,
             };
-            let coarse = coarse_unwraps(&grid, &resp.values, &|mids| {
-                let mut v = lst(mids)?;
+            let coarse = coarse_unwraps(&grid, &resp.values, &|nearby| {
+                let mut v = lst(nearby)?;
                 v.rotate_right(1);
                 Ok(v)
             })?;
@@ -234,8 +234,8 @@ pub fn freq_command(args: &FreqArgs) -> Result<(), String> {
                 .map_err(|e| e.to_string())?;
             report_modes(lin.t, &sys.modes);
             let resp = freq::response(&sys, &grid).map_err(|e| e.to_string())?;
-            let coarse = coarse_unwraps(&grid, &resp.values, &|mids| {
-                freq::response(&sys, mids)
+            let coarse = coarse_unwraps(&grid, &resp.values, &|nearby| {
+                freq::response(&sys, nearby)
                     .map(|r| r.values)
                     .map_err(|e| e.to_string())
             })?;
@@ -749,42 +749,39 @@ fn nyquist_svg(title: &str, resp: &FreqResponse, is_loop: bool) -> Result<String
     Ok(overlay.finish(svg))
 }
 
-/// Where the unwrapped phase of each output cannot be trusted: unwrapping picks the branch
+/// Where the unwrapped phase of each output cannot be trusted. Unwrapping picks the branch
 /// nearest the previous point, which is wrong where the phase turns by more than 180° between
-/// two grid points (a dead time on a coarse grid). The check evaluates the response again at
-/// the geometric midpoints and unwraps the twice-as-fine sequence; where the two disagree, the
-/// grid is too coarse. Returns, per output that disagrees, the first frequency where it does.
+/// two grid points (a dead time on a coarse grid) — and then nothing in the wrapped values
+/// shows it. The phase's slope does: it is measured at every grid point from a second
+/// evaluation a relative 1e-7 higher (no wrap ambiguity over so short a step), and the turn it
+/// predicts over each interval (trapezoid) is compared with the unwrapped one. Where they
+/// differ by more than 90°, the grid is too coarse there. Returns, per output that has such an
+/// interval, the frequency where the first one starts.
 fn coarse_unwraps(
     omegas: &[f64],
     values: &[Vec<Complex<f64>>],
-    midpoints: &dyn Fn(&[f64]) -> Result<Vec<Vec<Complex<f64>>>, String>,
+    evaluate: &dyn Fn(&[f64]) -> Result<Vec<Vec<Complex<f64>>>, String>,
 ) -> Result<Vec<(usize, f64)>, String> {
     if omegas.len() < 2 {
         return Ok(Vec::new());
     }
-    let mids: Vec<f64> = omegas
-        .windows(2)
-        .map(|w| {
-            if w[0] > 0.0 {
-                (w[0] * w[1]).sqrt()
-            } else {
-                0.5 * (w[0] + w[1])
-            }
-        })
+    let nearby: Vec<f64> = omegas
+        .iter()
+        .map(|&w| if w != 0.0 { w * (1.0 + 1e-7) } else { 1e-12 })
         .collect();
-    let fine = midpoints(&mids)?;
+    let shifted = evaluate(&nearby)?;
     let mut out = Vec::new();
-    for (o, coarse) in values.iter().enumerate() {
-        let mut both = Vec::with_capacity(2 * coarse.len());
-        for (k, v) in coarse.iter().enumerate() {
-            both.push(*v);
-            if k < mids.len() {
-                both.push(fine[o][k]);
-            }
-        }
-        let c = freq::unwrapped_phase_deg(coarse);
-        let f = freq::unwrapped_phase_deg(&both);
-        if let Some(k) = (0..c.len()).find(|&k| (c[k] - f[2 * k]).abs() > 1.0) {
+    for (o, v) in values.iter().enumerate() {
+        let slope: Vec<f64> = (0..v.len())
+            .map(|k| (shifted[o][k] / v[k]).arg().to_degrees() / (nearby[k] - omegas[k]))
+            .collect();
+        let unwrapped = freq::unwrapped_phase_deg(v);
+        let first = (1..v.len()).find(|&k| {
+            let predicted = 0.5 * (slope[k - 1] + slope[k]) * (omegas[k] - omegas[k - 1]);
+            let turned = unwrapped[k] - unwrapped[k - 1];
+            (predicted - turned).abs() > 90.0
+        });
+        if let Some(k) = first {
             out.push((o, omegas[k - 1]));
         }
     }
@@ -795,7 +792,7 @@ fn coarse_unwraps(
 fn warn_coarse_unwraps(resp: &FreqResponse, found: &[(usize, f64)]) {
     for &(o, w) in found {
         eprintln!(
-            "warning: the phase of `{}` is unreliable from ω = {w} rad/s on: the grid is too coarse to unwrap it there (it turns by more than 180° between grid points); give more frequencies, e.g. --omega-range {}:{}:{}",
+            "warning: the phase of `{}` is unreliable from ω = {w} rad/s on: the grid is too coarse to unwrap it there (its slope says it turns by more than unwrapping can follow between grid points); give more frequencies, e.g. --omega-range {}:{}:{}",
             resp.outputs[o],
             resp.omega[0],
             resp.omega[resp.omega.len() - 1],

@@ -481,7 +481,13 @@ impl Overlay {
                 RGBColor(0, 0, 0),
                 Dash::Solid,
             );
-            self.text((frame.left - 8.0, y + 4.0), label, 12.0, "end");
+            let _ = writeln!(
+                self.body,
+                "<text class=\"tick\" x=\"{:.2}\" y=\"{:.2}\" font-family=\"sans-serif\" font-size=\"13\" text-anchor=\"end\" fill=\"#000000\">{}</text>",
+                frame.left - 8.0,
+                y + 4.5,
+                escape(label)
+            );
         }
     }
 

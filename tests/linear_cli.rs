@@ -255,3 +255,175 @@ fn every_shipped_diagram_linearizes_and_has_a_frequency_response_and_loop_measur
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The tick labels the Bode overlay writes on the phase axis (`class="tick"`; plotters' own
+/// labels have no class).
+fn overlay_tick_labels(svg: &str) -> Vec<f64> {
+    svg.split("<text")
+        .skip(1)
+        .filter(|t| t.starts_with(" class=\"tick\""))
+        .map(|t| {
+            let body = &t[t.find('>').unwrap() + 1..t.find("</text>").unwrap()];
+            body.parse::<f64>().unwrap()
+        })
+        .collect()
+}
+
+/// `L = Kp e^(-sD)/(s (1 + T s))` (tests/fixtures/linear/loop_delay.yaml, Kp = 0.4, T = 0.5,
+/// D = 0.7): the gain crossover solves `Kp = ω sqrt(1 + (ωT)^2)`, the phase margin is
+/// `90° - atan(ω T) - ω D` there. The Bode plot's phase ticks are multiples of 45°, and its
+/// legend states that margin; the Nyquist plot has equal scales (the unit circle is round).
+#[test]
+fn bode_marks_the_margins_on_45_degree_ticks_and_nyquist_is_drawn_to_scale() {
+    let f = fixture("loop_delay.yaml");
+    let dir = std::env::temp_dir().join(format!("blocksim-linear-bode-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bode = dir.join("bode.svg");
+    let nyquist = dir.join("nyquist.svg");
+    let (ok, _, err) = blocksim(&[
+        "freq",
+        &f,
+        "--loop",
+        "u",
+        "--omega-range",
+        "1e-2:1e1:400",
+        "--plot",
+        bode.to_str().unwrap(),
+        "--nyquist",
+        nyquist.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let (kp, t, d) = (0.4f64, 0.5f64, 0.7f64);
+    let (mut lo, mut hi) = (1e-3f64, 10.0f64);
+    for _ in 0..200 {
+        let w = 0.5 * (lo + hi);
+        if w * (1.0 + (w * t).powi(2)).sqrt() < kp {
+            lo = w
+        } else {
+            hi = w
+        }
+    }
+    let wc = 0.5 * (lo + hi);
+    let pm = 90.0 - (wc * t).atan().to_degrees() - (wc * d).to_degrees();
+    let svg = std::fs::read_to_string(&bode).unwrap();
+    let wanted = format!("PM {pm:.1}° at {wc:.3} rad/s");
+    assert!(svg.contains(&wanted), "no `{wanted}` in the Bode legend");
+    let ticks = overlay_tick_labels(&svg);
+    assert!(ticks.len() >= 3, "{ticks:?}");
+    assert!(ticks.iter().all(|v| v % 45.0 == 0.0), "{ticks:?}");
+
+    let svg = std::fs::read_to_string(&nyquist).unwrap();
+    let circle = svg
+        .split("<polyline")
+        .find(|p| p.contains("<title>|L| = 1</title>"))
+        .expect("the unit circle");
+    let points: Vec<(f64, f64)> = circle[circle.find("points=\"").unwrap() + 8..]
+        .split('"')
+        .next()
+        .unwrap()
+        .split(' ')
+        .map(|xy| {
+            let (x, y) = xy.split_once(',').unwrap();
+            (x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect();
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        let v: Vec<f64> = points.iter().map(f).collect();
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    let (wx, wy) = (span(|p| p.0), span(|p| p.1));
+    assert!((wx - wy).abs() < 0.02 * wx, "unit circle {wx} x {wy} px");
+    assert!(svg.contains("<title>L</title>"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `K e^(-sD)/(1 + T s)` with D = 0.3 (tests/fixtures/linear/tf_delay.yaml): on the grid
+/// 1, 2, 3, 4, 40 rad/s its phase turns by less than 20° per step up to 4, then by more than
+/// 36·0.3 rad = 619° from 4 to 40, which unwrapping cannot follow: a warning names ω = 4. A grid
+/// fine enough gets none, and its CSV phase at ω = 10 is the exact unwrapped `-atan(ωT) - ωD`.
+#[test]
+fn a_grid_too_coarse_to_unwrap_the_phase_is_warned_about() {
+    let f = fixture("tf_delay.yaml");
+    let (ok, _, err) = blocksim(&[
+        "freq",
+        &f,
+        "--from",
+        "w",
+        "--to",
+        "y",
+        "--omega",
+        "1,2,3,4,40",
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("warning: the phase of `y` is unreliable from ω = 4 rad/s on"),
+        "{err}"
+    );
+    let (ok, out, err) = blocksim(&[
+        "freq",
+        &f,
+        "--from",
+        "w",
+        "--to",
+        "y",
+        "--omega-range",
+        "0.1:10:200",
+    ]);
+    assert!(ok, "{err}");
+    assert!(!err.contains("warning"), "{err}");
+    let last: Vec<f64> = out
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(last[0], 10.0);
+    let exact = -(10.0f64 * 0.5).atan().to_degrees() - (10.0f64 * 0.3).to_degrees();
+    assert!(
+        (last[4] - exact).abs() < 1e-9,
+        "{} against {exact}",
+        last[4]
+    );
+}
+
+#[test]
+fn freq_plot_refuses_an_unknown_format_before_computing() {
+    let f = fixture("tf_delay.yaml");
+    let dir = std::env::temp_dir().join(format!("blocksim-linear-fmt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bode.gif");
+    let png = dir.join("bode.png");
+    let (ok, _, err) = blocksim(&[
+        "freq",
+        &f,
+        "--from",
+        "w",
+        "--to",
+        "y",
+        "--omega-range",
+        "0.1:10:50",
+        "--plot",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("--plot") && err.contains(".svg, .png or .pdf"),
+        "{err}"
+    );
+    assert!(!bad.exists());
+    let (ok, _, err) = blocksim(&[
+        "freq",
+        &f,
+        "--from",
+        "w",
+        "--to",
+        "y",
+        "--omega-range",
+        "0.1:10:50",
+        "--nyquist",
+        png.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    let _ = std::fs::remove_dir_all(&dir);
+}
