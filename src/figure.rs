@@ -453,17 +453,6 @@ impl Overlay {
         );
     }
 
-    /// Text at pixel coordinates; `anchor` is `start`, `middle` or `end`.
-    pub fn text(&mut self, at: (f64, f64), text: &str, size: f64, anchor: &str) {
-        let _ = writeln!(
-            self.body,
-            "<text x=\"{:.2}\" y=\"{:.2}\" font-family=\"sans-serif\" font-size=\"{size}\" text-anchor=\"{anchor}\" fill=\"#000000\">{}</text>",
-            at.0,
-            at.1,
-            escape(text)
-        );
-    }
-
     /// Horizontal grid lines and labels at the given data values of the y axis (for ticks
     /// plotters would not choose, such as multiples of 45°).
     pub fn y_ticks(&mut self, frame: &Frame, ticks: &[(f64, String)]) {

@@ -217,7 +217,7 @@ struct PanelDrawing {
     legend: Vec<figure::Entry>,
 }
 
-/// What to draw in one panel. Without a family each signal has its own colour, solid. In a
+/// What to draw in one panel. Without a family signal `j` has colour `j` and style `j`. In a
 /// family colour `k` is run `k` in every panel and line style `j` the panel's `j`-th signal
 /// that the runs change; a signal the family does not change (a setpoint) is drawn once, in
 /// black or grey, with a style of its own among those.
@@ -244,15 +244,18 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
                 .collect())
         };
         if !family {
+            // Colour and style both by position: a curve lying on another (a plant output
+            // that tracks its reference model) still shows through in its own dashes.
             let colour = figure::PALETTE[j % figure::PALETTE.len()];
+            let dash = figure::Dash::ALL[j % figure::Dash::ALL.len()];
             curves.push(figure::Curve {
                 title: name.clone(),
                 points: points(first)?,
                 colour,
                 width: 1.8,
-                dash: figure::Dash::Solid,
+                dash,
             });
-            legend.push(figure::Entry::line(name, colour, figure::Dash::Solid));
+            legend.push(figure::Entry::line(name, colour, dash));
             continue;
         }
         let same = runs.iter().all(|r| {
