@@ -10,7 +10,7 @@
 # Parameters (8), Fig. 2: Tc = 0.5, Ks = Km = 1, Umin = -0.5, Umax = 0.5, unit setpoint step.
 #   case A (default):  a = -0.2, am = -0.205
 #   case B:            blocksim run diagrams/fig01_feedforward.yaml --set a=0.05 --set am=0
-# Unconstrained (to compare with the closed forms of NOTES.md): --set Umin=-1e9 --set Umax=1e9.
+# Unconstrained (to compare with the closed forms of docs/paper.md): --set Umin=-1e9 --set Umax=1e9.
 # Interpretation: the figure's picture did not survive; the wiring follows the text of Sec. II.
 name: Fig. 1 - transfer-function vs primary-loop constrained setpoint feedforward
 params:

@@ -13,7 +13,7 @@
 #   blocksim run diagrams/fig03_rm_dtc_dipdt.yaml --set Td=0 --set Tm=0 --set Kp=KP --set Kd=KD --set Tfd=0.2
 # (add --set Km=0.8 or --set Km=1.2 for the other curves).
 #
-# Interpretations (NOTES.md): Tm, Tm1, Tm2 are the model's delays (nominally Td); Tm2 is the dead
+# Interpretations (docs/paper.md): Tm, Tm1, Tm2 are the model's delays (nominally Td); Tm2 is the dead
 # time used to design b1, b2, alpha0 (26), (25), not a delay block; F_i has no delay of its own.
 # The step amplitudes of w, d_i, d_o are not printed: they are the parameters W, Di, Do below
 # (times w_time, di_time, do_time as in Fig. 4/5). The picture of Fig. 3 did not survive; the

@@ -5,7 +5,7 @@
 #   Q = 1/(T1 s + 1), T1 = 0.271 Te.
 # Tuning (35) for the loop delay T = Tm + Te (3) (Te = 0.4 is the filter's equivalent delay):
 #   Kc = kappa/(Km T^2), Ti = tau_i T, TD = tau_D T, s_o = (s_o T)/T, with the QRDP constants
-#   kappa = 0.12479, tau_i = 10.3232, tau_D = 4.0433, s_o T = -0.41577 (NOTES.md; the paper
+#   kappa = 0.12479, tau_i = 10.3232, tau_D = 4.0433, s_o T = -0.41577 (docs/paper.md; the paper
 #   prints 0.125, 10.324, 4.043, -0.416), solved from the quadruple-root conditions by the
 #   tuning functions qrdp_kc, qrdp_ti, ... (engine/src/tuning.rs), not typed in.
 # The three prefilters (Km in {0.8, 1, 1.2}: --set Km=0.8):

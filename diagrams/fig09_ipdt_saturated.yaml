@@ -4,7 +4,7 @@
 # lib/rm_dtc_ipdt.yaml as Fig. 10, with its internal limits opened wide (so it is the linear
 # controller u_c = u_wf + u_s - u_if, its observer fed with its own output u_c, the primary loop's
 # model with u_wf), followed by a plain Saturation [Umin, Umax] in front of the plant.
-# Interpretation (NOTES.md): "the same controller with a plain Saturation at the controller output";
+# Interpretation (docs/paper.md): "the same controller with a plain Saturation at the controller output";
 # the observer therefore sees u_c, not the limited u (that is what makes it wind up).
 # Plant: lib/tom1a_thermal.yaml, y = T_amb + Ks e^(-Td s)/(s + a) (u + d_i), (49) with a = 0.05.
 # Parameters as in the caption: To = Td = 0.3 s, n = 2, Ks = 0.01, KP = Kp (65) = 1/(e Ks Td).

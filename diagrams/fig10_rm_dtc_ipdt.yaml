@@ -13,7 +13,7 @@
 # paper gives no number, -20 % is our choice). The plant starts at rest at T_amb, so the first
 # 150 s are the loop's start-up (the paper's rig was already running).
 # Interpretations: the fan enters at the plant input (as an equivalent bulb input); T_amb = 25
-# degC is ours; the priority wiring of the Dynamic Saturation is ours (NOTES.md).
+# degC is ours; the priority wiring of the Dynamic Saturation is ours (docs/paper.md).
 # Operating point: the controller works in deviations from the ambient temperature T_amb at
 # which the plant starts at rest (w_c = w - T_amb, y_c = y - T_amb; its reference-model output is
 # shifted back as y_ref). All its states then start consistent with the plant (zero = at rest

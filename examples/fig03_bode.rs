@@ -8,7 +8,7 @@
 //! * engine: `diagrams/fig03_rm_dtc_dipdt.yaml` at its nominal parameters (28), linearized at
 //!   its initial state, from the input point `d_i` to `plant.y`, exactly what
 //!   `blocksim freq diagrams/fig03_rm_dtc_dipdt.yaml --from d_i --to plant.y` computes;
-//! * closed form (NOTES.md, N4): `y/d_i = F_iy + P u_s/d_i`,
+//! * closed form (docs/paper.md, N4): `y/d_i = F_iy + P u_s/d_i`,
 //!   `u_s/d_i = C_s (F_i Q_i e^(-Td s) - F_iy)/(1 + C_s P)`, `F_iy = P (1 - C_i Q_i e^(-Td s))`
 //!   (24), with the bracket of `F_iy` evaluated without cancellation at small `|s|`;
 //! * `F_iy` alone: the response the feedforward parts give without the stabilizer (`C_s = 0`).

@@ -1,4 +1,4 @@
-//! Linear analysis of the shipped paper diagrams against the exact identities of NOTES.md:
+//! Linear analysis of the shipped paper diagrams against the exact identities of docs/paper.md:
 //! Fig. 3 (N1, N2, N4, N5, with dead time and with Td = 0) and Fig. 10 (the IPDT versions),
 //! nominal parameters drawn at random, frequencies over six decades around 1/Td.
 //!

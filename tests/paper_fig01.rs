@@ -1,5 +1,5 @@
 //! Fig. 1 (diagrams/fig01_feedforward.yaml), nominal and unconstrained: both feedforward
-//! variants give the closed forms of NOTES.md,
+//! variants give the closed forms of docs/paper.md,
 //!   y(t') = W [1 - (1 + t'/Tc) e^(-t'/Tc)]             (Fc = 1/(1 + Tc s)^2),
 //!   u(t') = W/(Km Tc^2) [1 + (am - 1/Tc) t'] e^(-t'/Tc) (step response of Fff (7)),
 //! t' = t - w_time, for a = am, Ks = Km and the limits opened wide.

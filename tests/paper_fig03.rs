@@ -1,5 +1,5 @@
 //! Fig. 3 (diagrams/fig03_rm_dtc_dipdt.yaml), nominal case (Km = Ks, Tm = Tm1 = Tm2 = Td, a = 0,
-//! limits inactive), against the exact identities N1-N3 and Remark 3 of NOTES.md.
+//! limits inactive), against the exact identities N1-N3 and Remark 3 of docs/paper.md.
 
 mod common;
 

@@ -1,5 +1,5 @@
 //! Fig. 10 (diagrams/fig10_rm_dtc_ipdt.yaml), the IPDT RM-DTC with n-th order filters and the
-//! dynamic-saturation priority scheme, against NOTES.md; and its contrast with Fig. 9
+//! dynamic-saturation priority scheme, against docs/paper.md; and its contrast with Fig. 9
 //! (diagrams/fig09_ipdt_saturated.yaml, the same controller with a plain output saturation).
 
 mod common;

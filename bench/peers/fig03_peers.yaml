@@ -1,6 +1,6 @@
 # Peer comparison (bench/peers): benches/fixtures/fig03_flat.yaml with the steps of the shipped
 # diagrams/fig03_rm_dtc_dipdt.yaml (W = 1 at 1 s, Di = 0.5 at 10 s, Do = 0.5 at 20 s), recording y.
-# Originally: the Fig. 3 RM-DTC loop of ../shared/paper/NOTES.md written flat (no
+# Originally: the Fig. 3 RM-DTC loop of docs/paper.md written flat (no
 # subsystems), nominal parameters (28), Td = 0.4. 13 continuous states, 3 transport delays
 # (plant dead time Td, setpoint reference model Tm, observer model Tm1).
 name: Fig. 3 flat (benchmark)

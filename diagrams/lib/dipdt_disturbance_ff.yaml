@@ -4,7 +4,7 @@
 #   u_if = C_i(s) d_f,   C_i = (1 + b1 s + b2 s^2)/(1 + To s)^2
 #   y_i  = F_i(s) d_f,   F_i = Km To^3 s (To s + alpha0)/(1 + To s)^2
 #
-# with the design dead time Tm2 (interpretation, NOTES.md: Tm2 is the dead time used to design
+# with the design dead time Tm2 (interpretation, docs/paper.md: Tm2 is the dead time used to design
 # b1, b2, alpha0, not a delay block; F_i has no delay of its own since d_f already carries it):
 #   b1 = 4 To + Tm2,  b2 = 6 To^2 + 4 To Tm2 + Tm2^2/2  (26),
 #   alpha0 = 4 + 6 tau + 2 tau^2 + tau^3/6,  tau = Tm2/To  (25).

@@ -4,7 +4,7 @@
 #
 # a = 0 gives the double integrator with dead time (1); Td = 0 gives (4) of Fig. 1; a != 0 is the
 # internal feedback of the robustness tests (44). The input disturbance d_i adds to u before the
-# dead time (so the observer identity N1 of NOTES.md holds), the output disturbance d_o adds to y.
+# dead time (so the observer identity N1 of docs/paper.md holds), the output disturbance d_o adds to y.
 name: DIPDT plant Ks e^(-Td s)/(s (s + a)), eq. (1), (4), (44)
 params:
   Ks: 1       # plant gain

@@ -5,7 +5,7 @@
 #   y_i  = F_i(s) d_f,   F_i = Km s N_iy(s)/(1 + To s)^(n-1)  (F_i = F_iyo/Q_1, (20), (63))
 #
 # N_iy (64) is `Niy(n, To, Tm2)`: the truncated series of the exact numerator
-# e^(-Tm2 s) [(1 + To s)^n - (1 + b s) e^(-Tm2 s)] / s^2 (NOTES.md: the printed A53 has typos).
+# e^(-Tm2 s) [(1 + To s)^n - (1 + b s) e^(-Tm2 s)] / s^2 (docs/paper.md: the printed A53 has typos).
 # Tm2 is the dead time the coefficients are designed for (nominally Td).
 name: IPDT disturbance feedforward C_i and reference model F_i, (63)-(64)
 params:

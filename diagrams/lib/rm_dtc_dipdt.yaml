@@ -1,5 +1,5 @@
 # The reference-model dead-time compensator (RM-DTC) of Fig. 3 for the DIPDT model
-# Km e^(-Tm s)/s^2 (2). Four parts (NOTES.md, Fig. 3):
+# Km e^(-Tm s)/s^2 (2). Four parts (docs/paper.md, Fig. 3):
 #   - setpoint feedforward (blue): the primary PD loop on the delay-free model Km/s^2
 #     (lib/dipdt_primary_loop.yaml, am = 0), u_wf = KP (w - ym) - KD vm, and the setpoint
 #     reference model y_w = e^(-Tm s) ym, i.e. Q_w = F_wy = e^(-Tm s)/(1 + Tc s)^2 (22);

@@ -6,7 +6,7 @@
 #   - disturbance feedforward u_if = C_i d_f and reference model y_i = F_i d_f
 #     (lib/ipdt_disturbance_ff.yaml, (63)-(64));
 #   - stabilizing P controller u_s = Kp e_s, e_s = y_w + y_i - y.
-# Constraints u in [Umin, Umax] with priority to the stabilizer (interpretation, NOTES.md: the
+# Constraints u in [Umin, Umax] with priority to the stabilizer (interpretation, docs/paper.md: the
 # exact wiring of Fig. 10 is not printed):
 #   u_ff = u_wf - u_if,  u_ff' = sat(u_ff, Umin - u_s, Umax - u_s)   (Dynamic Saturation)
 #   u = u_s + u_ff'  (= sat(u_s + u_ff, Umin, Umax), always within [Umin, Umax])

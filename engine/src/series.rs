@@ -4,7 +4,7 @@
 //! `(1 + To s)^4 - (1 + b1 s + b2 s^2) e^(-Td s)` vanish to a given order at `s = 0`, and the
 //! reference-model numerator N_iy of eq. (64) is defined by the Taylor coefficients of
 //! `e^(-Td s) [(1 + To s)^n - (1 + b s) e^(-Td s)]`. The paper prints these only for n <= 5 (with
-//! typos, see `/work/shared/paper/NOTES.md`); computing them from series works for any n and is
+//! typos, see `docs/paper.md`); computing them from series works for any n and is
 //! exact to rounding, since only sums and products of a few terms are involved.
 //!
 //! A [`Series`] has a fixed order: coefficients of `s^0 ..= s^order`, ascending. Combining two
@@ -148,7 +148,7 @@ mod tests {
         );
     }
 
-    /// Closed forms of eq. (64) of the paper (and the corrected A53 of NOTES.md), as lists of
+    /// Closed forms of eq. (64) of the paper (and the corrected A53 of docs/paper.md), as lists of
     /// terms, ascending powers of s: [A_n0, A_n1, ...].
     fn printed_niy(n: usize, to: f64, td: f64) -> Vec<Vec<f64>> {
         let (o, d) = (to, td);
@@ -188,7 +188,7 @@ mod tests {
             // (64) n = 5: A50 = 10 To^2 + 5 To Td + Td^2/2;
             //             A51 = 10 To^3 - 10 To^2 Td - (15/2) To Td^2 - (5/6) Td^3;
             //             A52 = 5 To^4 - 10 To^3 Td + 5 To^2 Td^2 + (35/6) To Td^3 + (17/24) Td^4;
-            //   NOTES.md: A53 = To^5 - 5 To^4 Td + 5 To^3 Td^2 - (5/3) To^2 Td^3
+            //   docs/paper.md: A53 = To^5 - 5 To^4 Td + 5 To^3 Td^2 - (5/3) To^2 Td^3
             //                   - (25/8) To Td^4 - (49/120) Td^5   (printed A53 has two typos)
             5 => vec![
                 vec![10.0 * o * o, 5.0 * o * d, d * d / 2.0],
@@ -251,7 +251,7 @@ mod tests {
         // The printed A53 reads "- (5/3)5 To^2 Td^3 ... + (49/120) Td^5". At To = 0, Td = 1
         // (b = 1) the series is e^(-s) - (1 + s) e^(-2s), whose s^5 coefficient is, by hand,
         // -1/120 - [(-2)^5/120 + (-2)^4/24] = -1/120 - 48/120 = -49/120: the printed sign of
-        // the Td^5 term is wrong, as NOTES.md says.
+        // the Td^5 term is wrong, as docs/paper.md says.
         let c = niy_coefficients(5, 0.0, 1.0).unwrap();
         assert_close(c[3], &[-49.0 / 120.0], "A53 at To = 0, Td = 1");
     }

@@ -27,7 +27,7 @@
 //! - `n = 2`: DIPDT + PD (27): `s^2 e^(Td s) + Km (Kp + Kd s)` times `Td^2`:
 //!   `p_o = -2 + sqrt 2`, `Kp Km Td^2 = c_0 = e^p_o (10 sqrt 2 - 14) = 0.079122`,
 //!   `Kd Km Td = c_1 = e^p_o (2 sqrt 2 - 2) = 0.461159` (paper: 0.079, 0.461; to four digits
-//!   these are 0.0791 and 0.4612, not 0.0792 as NOTES.md says).
+//!   these are 0.0791 and 0.4612, as docs/paper.md says; an earlier reading had 0.0792).
 //! - `n = 3`: DIPDT + ideal PID (33): `Ti s^3 e^(T s) + Kc Ks (1 + Ti s + Ti TD s^2)` times
 //!   `T^2/Ti`: `c_0 = κ/τ_i`, `c_1 = κ`, `c_2 = κ τ_D` with `κ = Kc Ks T^2`, `τ_i = Ti/T`,
 //!   `τ_D = TD/T`.
@@ -404,7 +404,7 @@ mod tests {
     #[test]
     fn qrdp_matches_notes_and_paper() {
         let q = qrdp().unwrap();
-        // NOTES.md, to the digits printed there.
+        // docs/paper.md, to the digits given there.
         assert!(close(q.kappa, 0.12479, 5), "{q:?}");
         assert!(close(q.tau_i, 10.3232, 4), "{q:?}");
         assert!(close(q.tau_d, 4.0433, 4), "{q:?}");
@@ -460,7 +460,7 @@ mod tests {
     fn stabiliser_triple_pole() {
         // Closed form (p = sqrt 2 - 2): Kd Km Td = -e^p (p^2 + 2p) = e^p (2 sqrt 2 - 2),
         // Kp Km Td^2 = e^p p^2 (p + 1) = e^p (10 sqrt 2 - 14): 0.461159 and 0.079122.
-        // NOTES.md's "0.0792 to four digits" is wrong: four digits give 0.0791.
+        // Four digits give 0.0791 (docs/paper.md), not the 0.0792 of an earlier reading.
         let (kp, kd, so) = dipdt_pd_triple_pole(1.0, 1.0).unwrap();
         let r2 = 2f64.sqrt();
         let ep = (r2 - 2.0).exp();
