@@ -83,6 +83,11 @@ pub struct FreqArgs {
     /// or PDF by the extension. The CSV then goes only to --out.
     #[arg(long, value_name = "FILE.svg|png|pdf")]
     pub nyquist: Option<PathBuf>,
+    /// The step response of the linear model from --from to --to (a unit step at t = 0, every
+    /// delay exact, over the diagram's run length), as a figure (SVG, PNG, PDF) or as CSV, by
+    /// the extension.
+    #[arg(long, value_name = "FILE.svg|png|pdf|csv", conflicts_with = "loop_at")]
+    pub step: Option<PathBuf>,
     /// With --loop: print the measures as JSON.
     #[arg(long, requires = "loop_at")]
     pub json: bool,
@@ -115,15 +120,23 @@ pub struct LinearizeArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Load, compile and linearize at the initial state or at `--at`.
-fn linearization(file: &Path, set: &[String], at: Option<f64>) -> Result<Linearization, String> {
+/// Load, compile and linearize at the initial state or at `--at`; also the diagram's stop time.
+fn linearization(
+    file: &Path,
+    set: &[String],
+    at: Option<f64>,
+) -> Result<(Linearization, f64), String> {
     let mut model = crate::load(file, set)?;
+    let stop = model.options.stop;
     let op = match at {
         None => linear::initial_operating_point(&mut model),
         Some(t) => linear::operating_point_at(&mut model, t),
     }
     .map_err(|e| e.to_string())?;
-    Linearization::new(&model, &op).map_err(|e| e.to_string())
+    Ok((
+        Linearization::new(&model, &op).map_err(|e| e.to_string())?,
+        stop,
+    ))
 }
 
 /// The frequency grid of `--omega` or `--omega-range`.
@@ -178,8 +191,13 @@ pub fn freq_command(args: &FreqArgs) -> Result<(), String> {
             figure::Format::of(p).map_err(|e| format!("{flag} {e}"))?;
         }
     }
+    if let Some(p) = &args.step {
+        if !is_csv(p) {
+            figure::Format::of(p).map_err(|e| format!("--step {e} (or .csv for the numbers)"))?;
+        }
+    }
     let grid = omegas(&args.omega, args.omega_range.as_deref())?;
-    let lin = linearization(&args.file, &args.set, args.at)?;
+    let (lin, stop) = linearization(&args.file, &args.set, args.at)?;
     let (resp, title, measures) = match &args.loop_at {
         Some(name) => {
             let ls = freq::loop_transfer(&lin, name).map_err(|e| e.to_string())?;
@@ -240,8 +258,12 @@ pub fn freq_command(args: &FreqArgs) -> Result<(), String> {
                     .map_err(|e| e.to_string())
             })?;
             warn_coarse_unwraps(&resp, &coarse);
-            if args.out.is_some() || (args.plot.is_none() && args.nyquist.is_none()) {
+            let plotted = args.plot.is_some() || args.nyquist.is_some() || args.step.is_some();
+            if args.out.is_some() || !plotted {
                 emit(args.out.as_deref(), &resp.to_csv())?;
+            }
+            if let Some(path) = &args.step {
+                step_response(&args.file, &lin, stop, &sys, from, path)?;
             }
             (resp, format!("{}: from {from}", lin.name), None)
         }
@@ -459,23 +481,23 @@ fn bode_svg(
         .outputs
         .iter()
         .enumerate()
-        .map(|(o, name)| figure::Entry::line(name.clone(), colour(o), figure::Dash::Solid))
+        .map(|(o, name)| figure::Entry::line(name.clone(), colour(o), figure::LineStyle::Solid))
         .collect();
     let marker = RGBColor(90, 90, 90);
-    let pm = margins.and_then(|m| m.phase_margin.clone());
-    let gm = margins.and_then(|m| m.gain_margin.clone());
+    let pm = margins.and_then(|m| m.phase_margin);
+    let gm = margins.and_then(|m| m.gain_margin);
     if let Some(c) = &pm {
         legend.push(figure::Entry::line(
             format!("PM {:.1}° at {:.3} rad/s", c.margin, c.omega),
             marker,
-            figure::Dash::Dashed,
+            figure::LineStyle::Dashed,
         ));
     }
     if let Some(c) = &gm {
         legend.push(figure::Entry::line(
             format!("GM {:.2} dB at {:.3} rad/s", c.margin, c.omega),
             marker,
-            figure::Dash::Dotted,
+            figure::LineStyle::Dotted,
         ));
     }
     let legend_w = figure::legend_width(&legend);
@@ -558,7 +580,7 @@ fn bode_svg(
                     (frame.left, y),
                     (frame.right, y),
                     marker,
-                    figure::Dash::Dashed,
+                    figure::LineStyle::Dashed,
                 );
             }
             let drawn: Vec<figure::Curve> = curves
@@ -568,7 +590,7 @@ fn bode_svg(
                     title: resp.outputs[o].clone(),
                     points: omegas.iter().copied().zip(c.iter().copied()).collect(),
                     colour: colour(o),
-                    dash: figure::Dash::Solid,
+                    dash: figure::LineStyle::Solid,
                     width: 1.8,
                 })
                 .collect();
@@ -579,12 +601,17 @@ fn bode_svg(
         let in_view = |w: f64| w >= w0 && w <= w1;
         if let Some(c) = pm.as_ref().filter(|c| in_view(c.omega)) {
             let (x, _) = mag.pixel((c.omega, 0.0));
-            overlay.line((x, mag.top), (x, mag.bottom), marker, figure::Dash::Dashed);
+            overlay.line(
+                (x, mag.top),
+                (x, mag.bottom),
+                marker,
+                figure::LineStyle::Dashed,
+            );
             overlay.line(
                 (x, phase.top),
                 (x, phase.bottom),
                 marker,
-                figure::Dash::Dashed,
+                figure::LineStyle::Dashed,
             );
             // The branch of arg L at the crossover that the plotted (unwrapped) curve is on.
             let drawn = interpolate_log(&omegas, &phases[0], c.omega);
@@ -595,25 +622,30 @@ fn bode_svg(
                 phase.pixel((c.omega, reference)),
                 phase.pixel((c.omega, at)),
                 RGBColor(0, 0, 0),
-                figure::Dash::Solid,
+                figure::LineStyle::Solid,
             );
             overlay.dot(phase.pixel((c.omega, at)), 3.5, RGBColor(0, 0, 0));
         }
         if let Some(c) = gm.as_ref().filter(|c| in_view(c.omega)) {
             let (x, _) = mag.pixel((c.omega, 0.0));
-            overlay.line((x, mag.top), (x, mag.bottom), marker, figure::Dash::Dotted);
+            overlay.line(
+                (x, mag.top),
+                (x, mag.bottom),
+                marker,
+                figure::LineStyle::Dotted,
+            );
             overlay.line(
                 (x, phase.top),
                 (x, phase.bottom),
                 marker,
-                figure::Dash::Dotted,
+                figure::LineStyle::Dotted,
             );
             let at = 20.0 * c.l.norm().log10();
             overlay.line(
                 mag.pixel((c.omega, 0.0)),
                 mag.pixel((c.omega, at)),
                 RGBColor(0, 0, 0),
-                figure::Dash::Solid,
+                figure::LineStyle::Solid,
             );
             overlay.dot(mag.pixel((c.omega, at)), 3.5, RGBColor(0, 0, 0));
         }
@@ -650,7 +682,7 @@ fn nyquist_svg(title: &str, resp: &FreqResponse, is_loop: bool) -> Result<String
     let colour = |o: usize| figure::PALETTE[o % figure::PALETTE.len()];
     let mut legend: Vec<figure::Entry> = outputs
         .iter()
-        .map(|&o| figure::Entry::line(resp.outputs[o].clone(), colour(o), figure::Dash::Solid))
+        .map(|&o| figure::Entry::line(resp.outputs[o].clone(), colour(o), figure::LineStyle::Solid))
         .collect();
     legend.push(figure::Entry::heading(format!(
         "ω = {} .. {} rad/s",
@@ -661,7 +693,7 @@ fn nyquist_svg(title: &str, resp: &FreqResponse, is_loop: bool) -> Result<String
         legend.push(figure::Entry::line(
             "|L| = 1",
             RGBColor(150, 150, 150),
-            figure::Dash::Dashed,
+            figure::LineStyle::Dashed,
         ));
         legend.push(figure::Entry::heading("cross: -1"));
     }
@@ -723,7 +755,7 @@ fn nyquist_svg(title: &str, resp: &FreqResponse, is_loop: bool) -> Result<String
                     })
                     .collect(),
                 colour: RGBColor(150, 150, 150),
-                dash: figure::Dash::Dashed,
+                dash: figure::LineStyle::Dashed,
                 width: 1.0,
             });
         }
@@ -732,7 +764,7 @@ fn nyquist_svg(title: &str, resp: &FreqResponse, is_loop: bool) -> Result<String
                 title: resp.outputs[o].clone(),
                 points: resp.values[o].iter().map(|v| (v.re, v.im)).collect(),
                 colour: colour(o),
-                dash: figure::Dash::Solid,
+                dash: figure::LineStyle::Solid,
                 width: 1.8,
             });
         }
@@ -740,14 +772,17 @@ fn nyquist_svg(title: &str, resp: &FreqResponse, is_loop: bool) -> Result<String
         if is_loop {
             let (x, y) = frame.pixel((-1.0, 0.0));
             let black = RGBColor(0, 0, 0);
-            overlay.line((x - 6.0, y), (x + 6.0, y), black, figure::Dash::Solid);
-            overlay.line((x, y - 6.0), (x, y + 6.0), black, figure::Dash::Solid);
+            overlay.line((x - 6.0, y), (x + 6.0, y), black, figure::LineStyle::Solid);
+            overlay.line((x, y - 6.0), (x, y + 6.0), black, figure::LineStyle::Solid);
         }
         overlay.legend(frame.right + 14.0, frame.top, &legend);
         root.present().map_err(err)?;
     }
     Ok(overlay.finish(svg))
 }
+
+/// Evaluates every output's response on a grid of ω.
+type Responses<'a> = dyn Fn(&[f64]) -> Result<Vec<Vec<Complex<f64>>>, String> + 'a;
 
 /// Where the unwrapped phase of each output cannot be trusted. Unwrapping picks the branch
 /// nearest the previous point, which is wrong where the phase turns by more than 180° between
@@ -760,7 +795,7 @@ fn nyquist_svg(title: &str, resp: &FreqResponse, is_loop: bool) -> Result<String
 fn coarse_unwraps(
     omegas: &[f64],
     values: &[Vec<Complex<f64>>],
-    evaluate: &dyn Fn(&[f64]) -> Result<Vec<Vec<Complex<f64>>>, String>,
+    evaluate: &Responses,
 ) -> Result<Vec<(usize, f64)>, String> {
     if omegas.len() < 2 {
         return Ok(Vec::new());
@@ -801,9 +836,151 @@ fn warn_coarse_unwraps(resp: &FreqResponse, found: &[(usize, f64)]) {
     }
 }
 
+fn is_csv(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+}
+
+/// A number as YAML text that reads back to the same f64.
+fn yaml_number(v: f64) -> String {
+    format!("{:?}", v + 0.0)
+}
+
+/// A matrix as a YAML list of rows.
+fn yaml_matrix(rows: usize, cols: usize, at: impl Fn(usize, usize) -> f64) -> String {
+    let rows: Vec<String> = (0..rows)
+        .map(|r| {
+            let row: Vec<String> = (0..cols).map(|c| yaml_number(at(r, c))).collect();
+            format!("[{}]", row.join(", "))
+        })
+        .collect();
+    format!("[{}]", rows.join(", "))
+}
+
+/// The step response of a linear model (`--step`): the internal-delay state space of `sys`
+/// written as a diagram — a unit step into a `state_space` block whose delay outputs return
+/// through `transport_delay` blocks — and simulated by the engine, so the delays stay exact
+/// (no Padé fit). The values are deviations from the operating point. Runs over the original
+/// diagram's span (at rtol 1e-8); the figure or CSV goes to `path` by its extension.
+fn step_response(
+    file: &Path,
+    lin: &Linearization,
+    stop: f64,
+    sys: &linear::LinearSystem,
+    from: &str,
+    path: &Path,
+) -> Result<(), String> {
+    let ss = sys.state_space().map_err(|e| e.to_string())?;
+    let (ny, nd) = (ss.outputs.len(), ss.delays.len());
+    if ss.a.nrows() == 0 {
+        return Err(format!(
+            "--step: the linear model from `{from}` has no state; its step response is the constant gain (see the CSV at ω → 0)"
+        ));
+    }
+    if let Some(d) = ss.delays.iter().find(|d| d.delay <= 0.0) {
+        return Err(format!(
+            "--step: the internal delay of `{}` is {}; a step response needs positive delays",
+            d.block, d.delay
+        ));
+    }
+    let span = stop - lin.t;
+    if span.is_nan() || span <= 0.0 {
+        return Err(format!(
+            "--step: the diagram stops at {stop}, not after the operating point at t = {}",
+            lin.t
+        ));
+    }
+    let mut yaml = String::new();
+    use std::fmt::Write as _;
+    let _ = writeln!(
+        yaml,
+        "name: \"{}: step response of the linear model from {from}\"",
+        lin.name.replace('"', "'")
+    );
+    let _ = writeln!(
+        yaml,
+        "simulation: {{stop: {}, rtol: 1e-8, atol: 1e-12, output_step: {}}}",
+        yaml_number(span),
+        yaml_number(span / 1000.0)
+    );
+    let _ = writeln!(yaml, "blocks:");
+    let _ = writeln!(
+        yaml,
+        "  step: {{type: step, time: 0, initial: 0, final: 1}}"
+    );
+    let inputs: Vec<String> = std::iter::once("step".to_string())
+        .chain((0..nd).map(|j| format!("z{j}")))
+        .collect();
+    let _ = writeln!(
+        yaml,
+        "  model: {{type: state_space, a: {}, b: {}, c: {}, d: {}, in: [{}]}}",
+        yaml_matrix(ss.a.nrows(), ss.a.ncols(), |r, c| ss.a[(r, c)]),
+        yaml_matrix(ss.b.nrows(), ss.b.ncols(), |r, c| ss.b[(r, c)]),
+        yaml_matrix(ss.c.nrows(), ss.c.ncols(), |r, c| ss.c[(r, c)]),
+        yaml_matrix(ss.d.nrows(), ss.d.ncols(), |r, c| ss.d[(r, c)]),
+        inputs.join(", ")
+    );
+    for (j, d) in ss.delays.iter().enumerate() {
+        let _ = writeln!(
+            yaml,
+            "  z{j}: {{type: transport_delay, delay: {}, in: [model.out{}]}}",
+            yaml_number(d.delay),
+            ny + j + 1
+        );
+    }
+    let outs: Vec<String> = (1..=ny).map(|k| format!("model.out{k}")).collect();
+    let _ = writeln!(yaml, "record: [{}]", outs.join(", "));
+    let labels: Vec<String> = outs
+        .iter()
+        .zip(&ss.outputs)
+        .map(|(o, name)| format!("{o}: \"{}\"", name.replace('"', "'")))
+        .collect();
+    let _ = writeln!(
+        yaml,
+        "plot:\n  title: \"Step response of the linear model from {from}\"\n  panels:\n    - {{title: \"unit step at t = 0; deviations from the operating point at t = {}\", signals: [{}], labels: {{{}}}, xlabel: \"t\"}}",
+        lin.t,
+        outs.join(", "),
+        labels.join(", ")
+    );
+    // The engine compiles files: the generated diagram lives in a temporary file only as long
+    // as compiling takes.
+    let tmp = std::env::temp_dir().join(format!("blocksim-step-{}.yaml", std::process::id()));
+    std::fs::write(&tmp, &yaml).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
+    let compiled = crate::load(&tmp, &[]);
+    let _ = std::fs::remove_file(&tmp);
+    let mut model = compiled.map_err(|e| format!("--step: the generated model: {e}"))?;
+    let options = model.options.clone();
+    if is_csv(path) {
+        let csv = crate::plot::run_to_memory(&mut model, &options, None, None)?.0;
+        let mut text = String::from("t");
+        for name in &ss.outputs {
+            text.push(',');
+            text.push_str(name);
+        }
+        text.push('\n');
+        for (k, t) in csv.t.iter().enumerate() {
+            let _ = write!(text, "{t:?}");
+            for c in &csv.columns {
+                let _ = write!(text, ",{:?}", c[k] + 0.0);
+            }
+            text.push('\n');
+        }
+        return emit(Some(path), &text);
+    }
+    let (data, _) = crate::plot::run_to_memory(&mut model, &options, None, None)?;
+    let title = model.name.clone();
+    let svg = crate::plot::render_svg(
+        file,
+        &title,
+        model.plot.as_ref(),
+        &[crate::plot::PlotRun { label: None, data }],
+    )?;
+    figure::write(path, &svg)
+}
+
 /// `blocksim linearize`.
 pub fn linearize_command(args: &LinearizeArgs) -> Result<(), String> {
-    let lin = linearization(&args.file, &args.set, args.at)?;
+    let (lin, _) = linearization(&args.file, &args.set, args.at)?;
     let inputs: Vec<String> = if args.inputs.is_empty() {
         lin.source_names().to_vec()
     } else {

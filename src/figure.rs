@@ -143,23 +143,28 @@ pub fn hex(c: RGBColor) -> String {
 
 /// A line style; in a family, style `k` is the panel's `k`-th signal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dash {
+pub enum LineStyle {
     Solid,
     Dashed,
     Dotted,
     DashDot,
 }
 
-impl Dash {
-    pub const ALL: [Dash; 4] = [Dash::Solid, Dash::Dashed, Dash::Dotted, Dash::DashDot];
+impl LineStyle {
+    pub const ALL: [LineStyle; 4] = [
+        LineStyle::Solid,
+        LineStyle::Dashed,
+        LineStyle::Dotted,
+        LineStyle::DashDot,
+    ];
 
     /// The SVG `stroke-dasharray` attribute (nothing for solid).
     fn attribute(self) -> &'static str {
         match self {
-            Dash::Solid => "",
-            Dash::Dashed => " stroke-dasharray=\"7 4\"",
-            Dash::Dotted => " stroke-dasharray=\"1.5 3\"",
-            Dash::DashDot => " stroke-dasharray=\"8 3 1.5 3\"",
+            LineStyle::Solid => "",
+            LineStyle::Dashed => " stroke-dasharray=\"7 4\"",
+            LineStyle::Dotted => " stroke-dasharray=\"1.5 3\"",
+            LineStyle::DashDot => " stroke-dasharray=\"8 3 1.5 3\"",
         }
     }
 }
@@ -170,7 +175,7 @@ pub struct Curve {
     pub title: String,
     pub points: Vec<(f64, f64)>,
     pub colour: RGBColor,
-    pub dash: Dash,
+    pub dash: LineStyle,
     pub width: f64,
 }
 
@@ -178,12 +183,12 @@ pub struct Curve {
 pub struct Entry {
     pub text: String,
     pub colour: RGBColor,
-    pub dash: Dash,
+    pub dash: LineStyle,
     pub heading: bool,
 }
 
 impl Entry {
-    pub fn line(text: impl Into<String>, colour: RGBColor, dash: Dash) -> Entry {
+    pub fn line(text: impl Into<String>, colour: RGBColor, dash: LineStyle) -> Entry {
         Entry {
             text: text.into(),
             colour,
@@ -195,7 +200,7 @@ impl Entry {
         Entry {
             text: text.into(),
             colour: RGBColor(0, 0, 0),
-            dash: Dash::Solid,
+            dash: LineStyle::Solid,
             heading: true,
         }
     }
@@ -429,7 +434,7 @@ impl Overlay {
     }
 
     /// A straight line in pixel coordinates.
-    pub fn line(&mut self, from: (f64, f64), to: (f64, f64), colour: RGBColor, dash: Dash) {
+    pub fn line(&mut self, from: (f64, f64), to: (f64, f64), colour: RGBColor, dash: LineStyle) {
         let _ = writeln!(
             self.body,
             "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"{}\" stroke-width=\"1.2\"{}/>",
@@ -462,13 +467,13 @@ impl Overlay {
                 (frame.left, y),
                 (frame.right, y),
                 RGBColor(225, 225, 225),
-                Dash::Solid,
+                LineStyle::Solid,
             );
             self.line(
                 (frame.left - 5.0, y),
                 (frame.left, y),
                 RGBColor(0, 0, 0),
-                Dash::Solid,
+                LineStyle::Solid,
             );
             let _ = writeln!(
                 self.body,

@@ -234,6 +234,7 @@ pub fn command(args: &GalleryArgs) -> Result<(), String> {
             out: None,
             plot: Some(bode),
             nyquist,
+            step: None,
             json: false,
             quiet: true,
         };

@@ -247,7 +247,7 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
             // Colour and style both by position: a curve lying on another (a plant output
             // that tracks its reference model) still shows through in its own dashes.
             let colour = figure::PALETTE[j % figure::PALETTE.len()];
-            let dash = figure::Dash::ALL[j % figure::Dash::ALL.len()];
+            let dash = figure::LineStyle::ALL[j % figure::LineStyle::ALL.len()];
             curves.push(figure::Curve {
                 title: name.clone(),
                 points: points(first)?,
@@ -263,7 +263,7 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
         });
         if same {
             let colour = figure::NEUTRAL[neutral % figure::NEUTRAL.len()];
-            let dash = figure::Dash::ALL[neutral % figure::Dash::ALL.len()];
+            let dash = figure::LineStyle::ALL[neutral % figure::LineStyle::ALL.len()];
             neutral += 1;
             curves.push(figure::Curve {
                 title: name.clone(),
@@ -274,7 +274,7 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
             });
             legend.push(figure::Entry::line(name, colour, dash));
         } else {
-            let dash = figure::Dash::ALL[varying % figure::Dash::ALL.len()];
+            let dash = figure::LineStyle::ALL[varying % figure::LineStyle::ALL.len()];
             varying += 1;
             for (k, run) in runs.iter().enumerate() {
                 curves.push(figure::Curve {
@@ -294,7 +294,7 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
             legend.push(figure::Entry::line(
                 run.label.as_deref().unwrap_or("run"),
                 figure::PALETTE[k % figure::PALETTE.len()],
-                figure::Dash::Solid,
+                figure::LineStyle::Solid,
             ));
         }
     }

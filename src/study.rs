@@ -252,7 +252,7 @@ fn plane_svg(title: &str, xlabel: &str, traces: &[Trace]) -> Result<String, Stri
         .iter()
         .enumerate()
         .map(|(k, (label, _))| {
-            figure::Entry::line(*label, PALETTE[k % PALETTE.len()], figure::Dash::Solid)
+            figure::Entry::line(*label, PALETTE[k % PALETTE.len()], figure::LineStyle::Solid)
         })
         .collect();
     legend.push(figure::Entry::heading("large dot: a = -0.2"));
@@ -300,7 +300,7 @@ fn plane_svg(title: &str, xlabel: &str, traces: &[Trace]) -> Result<String, Stri
                 title: label.to_string(),
                 points: points.clone(),
                 colour: PALETTE[k % PALETTE.len()],
-                dash: figure::Dash::Solid,
+                dash: figure::LineStyle::Solid,
                 width: 1.8,
             })
             .collect();

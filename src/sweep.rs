@@ -584,11 +584,11 @@ fn check_metric_signals(
             first_point.push((a.name.clone(), v.to_string()));
         }
     }
-    let model = match compile_file(file, sets, &registry)
-        .or_else(|_| compile_file(file, &first_point, &registry))
-    {
-        Ok(m) => m,
-        Err(_) => return Ok(()),
+    let compiled = compile_file(file, sets, &registry)
+        .ok()
+        .or_else(|| compile_file(file, &first_point, &registry).ok());
+    let Some(model) = compiled else {
+        return Ok(());
     };
     let recorded: Vec<&str> = model.record.iter().map(|(n, _)| n.as_str()).collect();
     for (text, m) in texts.iter().zip(metrics) {

@@ -427,3 +427,82 @@ fn freq_plot_refuses_an_unknown_format_before_computing() {
     assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--step`: the step response of the linear model, delays exact. For `K e^(-sD)/(1 + T s)`
+/// (tests/fixtures/linear/tf_delay.yaml, K = 2, T = 0.5, D = 0.3) it is 0 before D and
+/// `K (1 - e^(-(t - D)/T))` after, over the diagram's 5 s; the figure formats work as for
+/// --plot.
+#[test]
+fn step_response_of_the_linear_model_has_the_exact_delay() {
+    let f = fixture("tf_delay.yaml");
+    let dir = std::env::temp_dir().join(format!("blocksim-linear-step-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("step.csv");
+    let (ok, _, err) = blocksim(&[
+        "freq",
+        &f,
+        "--from",
+        "w",
+        "--to",
+        "y",
+        "--omega",
+        "1",
+        "--step",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,y"));
+    let rows: Vec<(f64, f64)> = lines
+        .map(|l| {
+            let (t, y) = l.split_once(',').unwrap();
+            (t.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(rows.last().unwrap().0, 5.0);
+    assert!(rows.len() > 500);
+    let (k, t_lag, d) = (2.0f64, 0.5f64, 0.3f64);
+    for &(t, y) in &rows {
+        let exact = if t < d {
+            0.0
+        } else {
+            k * (1.0 - (-(t - d) / t_lag).exp())
+        };
+        assert!((y - exact).abs() < 1e-6, "t = {t}: {y} against {exact}");
+    }
+    let png = dir.join("step.png");
+    let (ok, _, err) = blocksim(&[
+        "freq",
+        &f,
+        "--from",
+        "w",
+        "--to",
+        "y",
+        "--omega",
+        "1",
+        "--step",
+        png.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    let bad = dir.join("step.txt");
+    let (ok, _, err) = blocksim(&[
+        "freq",
+        &f,
+        "--from",
+        "w",
+        "--to",
+        "y",
+        "--omega",
+        "1",
+        "--step",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("--step") && err.contains(".csv"),
+        "{err}"
+    );
+    assert!(!bad.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
