@@ -211,6 +211,21 @@ where
         .axis_desc_style(("sans-serif", 15))
 }
 
+/// Two recordings of a signal on the same time grid that no plot could tell apart: equal to
+/// 1e-9 of their magnitude. A reference model whose gain cancels against a varied parameter
+/// differs between runs by rounding only; it is the same curve and is drawn once.
+fn indistinguishable(a: &[f64], b: &[f64]) -> bool {
+    let scale = a
+        .iter()
+        .chain(b)
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x == y || (x - y).abs() <= 1e-9 * (1.0 + scale))
+}
+
 /// One panel's curves and legend, before drawing.
 struct PanelDrawing {
     curves: Vec<figure::Curve>,
@@ -225,6 +240,9 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
     let first = &runs[0];
     let family = runs.len() > 1 || first.label.is_some();
     let (mut curves, mut legend) = (Vec::new(), Vec::new());
+    // In a family: the signals the runs change (grey samples: the style only), those they do
+    // not (their own colour), then the runs' colours, each group under a heading.
+    let (mut per_run, mut shared) = (Vec::new(), Vec::new());
     let (mut varying, mut neutral) = (0, 0);
     for (j, signal) in panel.signals.iter().enumerate() {
         let name = panel.labels.get(signal).unwrap_or(signal).clone();
@@ -259,7 +277,11 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
             continue;
         }
         let same = runs.iter().all(|r| {
-            r.data.t == first.data.t && r.data.column(signal) == first.data.column(signal)
+            r.data.t == first.data.t
+                && matches!(
+                    (r.data.column(signal), first.data.column(signal)),
+                    (Some(a), Some(b)) if indistinguishable(a, b)
+                )
         });
         if same {
             let colour = figure::NEUTRAL[neutral % figure::NEUTRAL.len()];
@@ -272,7 +294,7 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
                 width: 1.4,
                 dash,
             });
-            legend.push(figure::Entry::line(name, colour, dash));
+            shared.push(figure::Entry::line(name, colour, dash));
         } else {
             let dash = figure::LineStyle::ALL[varying % figure::LineStyle::ALL.len()];
             varying += 1;
@@ -285,11 +307,19 @@ fn panel_drawing(panel: &PanelSpec, runs: &[PlotRun], file: &Path) -> Result<Pan
                     dash,
                 });
             }
-            legend.push(figure::Entry::line(name, RGBColor(60, 60, 60), dash));
+            per_run.push(figure::Entry::line(name, RGBColor(150, 150, 150), dash));
         }
     }
     if family {
-        legend.push(figure::Entry::heading("runs"));
+        if !per_run.is_empty() {
+            legend.push(figure::Entry::heading("in each run's colour:"));
+            legend.append(&mut per_run);
+        }
+        if !shared.is_empty() {
+            legend.push(figure::Entry::heading("the same in every run:"));
+            legend.append(&mut shared);
+        }
+        legend.push(figure::Entry::heading("runs:"));
         for (k, run) in runs.iter().enumerate() {
             legend.push(figure::Entry::line(
                 run.label.as_deref().unwrap_or("run"),

@@ -166,8 +166,21 @@ fn family_writes_one_csv_per_value_and_overlays_the_runs() {
     assert!(!base.exists(), "the base name itself is not written");
     let svg = fs::read_to_string(&svg_path).unwrap();
     assert_valid_svg(&svg);
-    // Legend: the signals, then the runs.
-    assert_has_texts(&svg, &["w", "y", "e", "runs", "K=0.5", "K=1", "K=2"]);
+    // Legend: the signals the runs change, those they do not, then the runs.
+    assert_has_texts(
+        &svg,
+        &[
+            "in each run's colour:",
+            "y",
+            "the same in every run:",
+            "w",
+            "e",
+            "runs:",
+            "K=0.5",
+            "K=1",
+            "K=2",
+        ],
+    );
     // The setpoint does not depend on K: drawn once.
     let curves = polylines(&svg);
     assert_eq!(curves.iter().filter(|c| c.title == "w").count(), 1);
