@@ -206,7 +206,8 @@ impl Entry {
     }
 }
 
-const LEGEND_FONT: f64 = 13.0;
+/// The legend's text size in px (plotters' tick labels are 12.1 px).
+const LEGEND_FONT: f64 = 12.5;
 const LEGEND_ROW: f64 = 18.0;
 const LEGEND_SAMPLE: f64 = 26.0;
 
@@ -477,7 +478,7 @@ impl Overlay {
             );
             let _ = writeln!(
                 self.body,
-                "<text class=\"tick\" x=\"{:.2}\" y=\"{:.2}\" font-family=\"sans-serif\" font-size=\"13\" text-anchor=\"end\" fill=\"#000000\">{}</text>",
+                "<text class=\"tick\" x=\"{:.2}\" y=\"{:.2}\" font-family=\"sans-serif\" font-size=\"12.1\" text-anchor=\"end\" fill=\"#000000\">{}</text>",
                 frame.left - 8.0,
                 y + 4.5,
                 escape(label)

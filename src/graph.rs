@@ -43,7 +43,8 @@ pub struct GraphArgs {
     /// Write here (atomically) instead of stdout.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// `svg` or `dot` (default: from the extension of --out, else svg).
+    /// `svg` or `dot` (default: from the extension of --out: .dot/.gv, else a picture, SVG, PNG
+    /// or PDF by the extension).
     #[arg(long)]
     pub format: Option<String>,
 }
@@ -57,23 +58,35 @@ pub enum Format {
 
 /// Run `blocksim graph`.
 pub fn command(args: &GraphArgs) -> Result<(), String> {
-    let format = match (
-        args.format.as_deref(),
-        args.out.as_ref().and_then(|p| p.extension()),
-    ) {
+    let ext = args
+        .out
+        .as_ref()
+        .and_then(|p| p.extension())
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let format = match (args.format.as_deref(), ext.as_deref()) {
         (Some("svg"), _) => Format::Svg,
         (Some("dot") | Some("gv"), _) => Format::Dot,
         (Some(other), _) => {
             return Err(format!("--format {other}: unknown format; valid: svg, dot"))
         }
-        (None, Some(ext)) if ext == "dot" || ext == "gv" => Format::Dot,
+        (None, Some("dot" | "gv")) => Format::Dot,
         (None, _) => Format::Svg,
+    };
+    // A picture to a file goes out as SVG, PNG or PDF by the extension (src/figure.rs), and an
+    // unknown extension is refused before anything is drawn.
+    let picture = match (&args.out, format) {
+        (Some(path), Format::Svg) => Some(
+            crate::figure::Format::of(path)
+                .map_err(|e| format!("--out {e}, or .dot/.gv for Graphviz"))?,
+        ),
+        _ => None,
     };
     let model = crate::load(&args.file, &args.set)?;
     let text = render(&model, format);
-    match &args.out {
-        Some(path) => write_text(path, &text),
-        None => crate::stdout::write_all(text.as_bytes()),
+    match (&args.out, picture) {
+        (Some(path), Some(_)) => crate::figure::write(path, &text),
+        (Some(path), None) => write_text(path, &text),
+        (None, _) => crate::stdout::write_all(text.as_bytes()),
     }
 }
 

@@ -193,8 +193,8 @@ pub(crate) fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
-/// The mesh style every blocksim chart uses: light grid, readable labels in the shared font,
-/// tick labels without floating-point noise.
+/// The mesh style every blocksim chart uses: light grid, readable labels (plotters scales a
+/// font size by 0.806 in SVG: 15 is 12.1 px), tick labels without floating-point noise.
 pub(crate) fn style_mesh<'m, 'a, 'b, DB, X, Y>(
     mesh: &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>,
 ) -> &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>
@@ -207,8 +207,8 @@ where
 {
     mesh.light_line_style(RGBColor(246, 246, 246))
         .bold_line_style(RGBColor(215, 215, 215))
-        .label_style(("sans-serif", 13))
-        .axis_desc_style(("sans-serif", 15))
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
 }
 
 /// Two recordings of a signal on the same time grid that no plot could tell apart: equal to

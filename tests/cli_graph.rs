@@ -118,6 +118,24 @@ fn small_diagram_svg_and_dot() {
     let out = dir.join("g.dot");
     graph(&[file, "--out", out.to_str().unwrap()]);
     assert_eq!(fs::read_to_string(out).unwrap(), dot);
+    // A picture file: SVG, PNG or PDF by the extension; anything else is refused.
+    let png = dir.join("g.png");
+    graph(&[file, "--out", png.to_str().unwrap()]);
+    assert_eq!(&fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    let pdf = dir.join("g.pdf");
+    graph(&[file, "--out", pdf.to_str().unwrap()]);
+    assert!(fs::read(&pdf).unwrap().starts_with(b"%PDF-"));
+    let bad = dir.join("g.jpg");
+    let out = Command::new(env!("CARGO_BIN_EXE_blocksim"))
+        .args(["graph", file, "--out", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains(".svg, .png or .pdf"),
+        "{err}"
+    );
+    assert!(!bad.exists());
 }
 
 #[test]
