@@ -564,5 +564,10 @@ mod tests {
         assert!(pdf.starts_with(b"%PDF-"));
         assert_eq!(encode(svg, Format::Png).unwrap(), png, "deterministic");
         assert_eq!(encode(svg, Format::Pdf).unwrap(), pdf, "deterministic");
+        let text = String::from_utf8_lossy(&pdf);
+        assert!(
+            !text.contains("CreationDate") && !text.contains("ModDate"),
+            "no timestamp"
+        );
     }
 }
