@@ -184,7 +184,8 @@ pub fn check_not_an_input(path: &Path) -> Result<(), String> {
 /// Where [`write_atomically`]'s closure writes: a file (temporary or direct) or stdout.
 pub enum Sink {
     File(File),
-    Stdout(io::Stdout),
+    /// Through [`crate::stdout::Stdout`], so a closed pipe ends the command quietly.
+    Stdout(crate::stdout::Stdout),
 }
 
 impl Write for Sink {
@@ -300,7 +301,7 @@ pub fn write_atomically<T>(
 ) -> Result<T, String> {
     check_not_an_input(path)?;
     match Target::resolve(path)? {
-        Target::Stdout => write(Sink::Stdout(io::stdout())),
+        Target::Stdout => write(Sink::Stdout(crate::stdout::Stdout)),
         Target::Direct(device) => {
             // No `create`, no `truncate`: the node is written, never replaced.
             let file = OpenOptions::new()
