@@ -71,7 +71,9 @@ impl RigEdit {
     pub fn warn_if_unused(&self) {
         if let Some(backend) = &self.backend {
             if self.changed.get() == 0 {
-                eprintln!("warning: --rig {backend}: the diagram has no `tom1a` block; nothing talks to a rig");
+                blocksim_hw::console::line(&format!(
+                    "warning: --rig {backend}: the diagram has no `tom1a` block; nothing talks to a rig"
+                ));
             }
         }
     }
@@ -93,9 +95,10 @@ fn parse_overrun(s: &str) -> Result<OverrunPolicy, String> {
     ))
 }
 
-/// The run's callbacks: Ctrl-C and SIGTERM end the run cleanly (every block's `finish` runs, so
-/// the rig gets its safe state, and no result file is left half-written); a paced run waits for
-/// the wall clock at every sample hit, or at every step when the diagram has no sample time.
+/// The run's callbacks: Ctrl-C, SIGTERM, SIGHUP and SIGQUIT end the run cleanly (every block's
+/// `finish` runs, so the rig gets its safe state, and no result file is left half-written); a
+/// paced run waits for the wall clock at every sample hit, or at every step when the diagram has
+/// no sample time (the pacer's sleep itself gives way to a stop signal within a few ms).
 pub struct LiveHook {
     pub pacer: Option<Pacer>,
     pub pace_each_step: bool,
@@ -108,9 +111,10 @@ pub struct LiveHook {
 impl LiveHook {
     fn stop_check() -> Result<(), BlockError> {
         if blocksim_hw::stop_requested() {
-            Err(BlockError(
-                "stopped by SIGINT/SIGTERM; the hardware blocks were sent their safe state".into(),
-            ))
+            Err(BlockError(format!(
+                "stopped by {}; the hardware blocks were sent their safe state",
+                blocksim_hw::signals::stop_cause()
+            )))
         } else {
             Ok(())
         }
@@ -161,7 +165,8 @@ pub struct RigArgs {
 pub enum RigCommand {
     /// Run the virtual TOM1A rig as its own process, speaking the protocol of hw/PROTOCOL.md.
     /// Prints the backend to give `--rig` (e.g. `tcp:127.0.0.1:5555` or `serial:/dev/pts/3`),
-    /// then serves until SIGINT/SIGTERM.
+    /// then serves until SIGINT, SIGTERM, SIGHUP or SIGQUIT. One client at a time: another one
+    /// is answered `E busy ...` and closed; a client silent for --idle-timeout is dropped.
     Serve {
         /// Listen on this TCP address (default 127.0.0.1:5555).
         #[arg(long, value_name = "ADDR", conflicts_with = "pty")]

@@ -142,8 +142,13 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
-            eprintln!("error: {message}");
-            ExitCode::FAILURE
+            // Not eprintln!: a closed stderr must not turn a clean stop into a panic.
+            blocksim_hw::console::line(&format!("error: {message}"));
+            // A run stopped by a signal ends as a shell expects: 128 + the signal's number.
+            match blocksim_hw::stop_exit_code() {
+                Some(code) => ExitCode::from(code),
+                None => ExitCode::FAILURE,
+            }
         }
     }
 }
@@ -154,7 +159,8 @@ fn load(file: &Path, set: &[String]) -> Result<Model, String> {
 }
 
 fn run(args: RunArgs) -> Result<(), String> {
-    // Ctrl-C and SIGTERM end the run through the engine (safe state, no torn output file).
+    // Ctrl-C, SIGTERM, SIGHUP and SIGQUIT end the run through the engine (safe state, no
+    // torn output file); SIGPIPE is ignored.
     blocksim_hw::install_stop_signal_handler().map_err(|e| e.to_string())?;
     let rig = args.live.rig_edit()?;
     let load = |sets: &[String]| {
@@ -195,7 +201,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             Some(&mut hook),
         );
         if let Some(report) = hook.report() {
-            eprintln!("{report}");
+            blocksim_hw::console::line(&report);
         }
         rig.warn_if_unused();
         return result;
@@ -206,10 +212,10 @@ fn run(args: RunArgs) -> Result<(), String> {
     rig.warn_if_unused();
     let options = run_options(&model, &args)?;
     if model.record.is_empty() {
-        eprintln!(
+        blocksim_hw::console::line(&format!(
             "warning: {}: nothing to record (add a `record:` list)",
             args.file.display()
-        );
+        ));
     }
     let mut hook = live::LiveHook {
         pacer: args.live.pacer()?,
@@ -232,17 +238,17 @@ fn run(args: RunArgs) -> Result<(), String> {
     };
     let run_time = run_started.elapsed();
     if let Some(report) = hook.report() {
-        eprintln!("{report}");
+        blocksim_hw::console::line(&report);
     }
     let stats = stats?;
     if args.stats {
         // Wall clock of this process's two phases (the run includes writing the rows).
-        eprintln!(
+        blocksim_hw::console::line(&format!(
             "compile {:.3} ms, simulate {:.3} ms",
             compile_time.as_secs_f64() * 1e3,
             run_time.as_secs_f64() * 1e3
-        );
-        eprintln!(
+        ));
+        blocksim_hw::console::line(&format!(
             "{} accepted steps, {} rejected, {} events, {} breakpoints, {} rhs evaluations, {} output evaluations, {} rows",
             stats.accepted_steps,
             stats.rejected_steps,
@@ -251,7 +257,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             stats.rhs_evaluations,
             stats.output_evaluations,
             stats.rows
-        );
+        ));
     }
     Ok(())
 }

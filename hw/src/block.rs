@@ -27,11 +27,13 @@ use blocksim_engine::block::{
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
 use blocksim_engine::spec::Value;
 
-use crate::error::HwError;
+use crate::console;
+use crate::error::{excerpt, HwError};
 use crate::model::{ModelParams, PhysicsState, Tom1aModel, STATE_NAMES};
 use crate::protocol::{self, Protocol, Template};
+use crate::realtime::STOP_POLL;
 use crate::rig::{spawn_sim, RigHandle, RigOptions, RigStatus, SimRig};
-use crate::signals::stop_requested;
+use crate::signals::{stop_cause, stop_requested};
 use crate::transport::{serial_open, tcp_connect, Backend, Transport};
 
 const INPUTS: [&str; 3] = ["bulb", "fan", "led"];
@@ -228,6 +230,9 @@ pub struct Tom1aConfig {
     pub limits: (f64, f64),
     /// Templates, hello, line limit.
     pub protocol: Protocol,
+    /// Reply lines that answered no command tolerated in a run (see [`Tom1aBlock`]); one
+    /// more ends the run with [`HwError::OutOfSync`].
+    pub max_out_of_sync: u64,
     /// Run log (CSV, one flushed line per sample).
     pub log: Option<PathBuf>,
     /// The virtual rig of the `sim` backend, used as given (the `tom1a` block type gives it
@@ -245,6 +250,7 @@ impl Default for Tom1aConfig {
             safe_fan: 100.0,
             limits: (0.0, 100.0),
             protocol: Protocol::default(),
+            max_out_of_sync: DEFAULT_MAX_OUT_OF_SYNC,
             log: None,
             sim: RigOptions::default(),
         }
@@ -265,8 +271,28 @@ impl Link {
     }
 }
 
+/// Default of [`Tom1aConfig::max_out_of_sync`]: an occasional stray line (a firmware debug
+/// print, a late duplicate) costs one sample of delay and is counted; ten mean a link that
+/// is not doing one request, one reply.
+pub const DEFAULT_MAX_OUT_OF_SYNC: u64 = 10;
+
+/// Which exchange with the rig: a sample, or the safe state at the end.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Exchange {
+    /// A sample: a stop signal interrupts the wait, too many stray lines refuse it.
+    Sample,
+    /// The safe state: sent whatever the stop request and the stray-line count say.
+    SafeState,
+}
+
 /// The hardware block: sends the (clamped) inputs to the rig at every sample hit and holds the
 /// readings it answers with. See `hw/PROTOCOL.md` and the `tom1a` entry of `blocksim blocks`.
+///
+/// One request, one reply: before each command every line already received is taken as
+/// stray (it cannot answer a command not yet sent: a duplicate, a late answer, a debug print)
+/// and counted; the late answers to repeated hellos are expected and not counted. Each stray
+/// line may have delayed one reading by a sample; more than `max_out_of_sync` in a run end it
+/// with an error, before the next command goes out (the safe state still does).
 pub struct Tom1aBlock {
     cfg: Tom1aConfig,
     link: Option<Link>,
@@ -280,6 +306,9 @@ pub struct Tom1aBlock {
     /// Hello lines sent but not answered when the handshake succeeded: their late answers
     /// may still arrive, ahead of the first replies.
     unanswered_hellos: u32,
+    /// Reply lines that answered no command, and the last of them (for the message).
+    out_of_sync: u64,
+    last_stray: Vec<u8>,
     finished: bool,
     safe_sent: bool,
     /// Set by [`Block::offline`]: serve the configured model in-process, whatever the backend.
@@ -327,6 +356,8 @@ impl Tom1aBlock {
             first: None,
             identity: None,
             unanswered_hellos: 0,
+            out_of_sync: 0,
+            last_stray: Vec::new(),
             finished: false,
             safe_sent: false,
             offline: false,
@@ -352,6 +383,11 @@ impl Tom1aBlock {
     /// The last commands sent (bulb, fan, led), after clamping.
     pub fn last_sent(&self) -> Option<[f64; 3]> {
         self.last_sent
+    }
+
+    /// Reply lines so far that answered no command (stale input found before a command).
+    pub fn out_of_sync_count(&self) -> u64 {
+        self.out_of_sync
     }
 
     /// Was the safe state sent and acknowledged?
@@ -424,24 +460,23 @@ impl Tom1aBlock {
             let tr = link.transport();
             let deadline = Instant::now() + self.cfg.connect_timeout;
             let want = self.cfg.protocol.hello_reply.as_bytes();
+            // An error line during the handshake (a busy server, a firmware refusing the
+            // hello) is what to tell the operator when the handshake then fails.
+            let mut rig_said: Option<String> = None;
+            let said = |rig_said: &Option<String>| match rig_said {
+                Some(m) => format!("; the rig said: {m}"),
+                None => String::new(),
+            };
             let mut sent = 0u32;
             'outer: loop {
+                if stop_requested() {
+                    return Err(HwError::Stopped { by: stop_cause() });
+                }
                 tr.write_line(&hello)?;
                 sent += 1;
-                let resend = Instant::now() + Duration::from_millis(500);
+                let resend = (Instant::now() + Duration::from_millis(500)).min(deadline);
                 loop {
-                    let now = Instant::now();
-                    if now >= deadline {
-                        return Err(HwError::Timeout {
-                            what: format!(
-                                "{}: no answer starting with {:?} to the hello line {hello:?}; is the firmware running and the baud rate right?",
-                                tr.describe(),
-                                self.cfg.protocol.hello_reply
-                            ),
-                            after: self.cfg.connect_timeout,
-                        });
-                    }
-                    match tr.read_line(resend.min(deadline).saturating_duration_since(now)) {
+                    match read_line_before(tr, resend, Exchange::Sample) {
                         Ok(line) if line.starts_with(want) => {
                             self.identity = Some(
                                 String::from_utf8_lossy(&line[want.len()..])
@@ -452,8 +487,27 @@ impl Tom1aBlock {
                             break 'outer;
                         }
                         // Stale lines, boot messages: skip during the handshake.
-                        Ok(_) | Err(HwError::LineTooLong { .. }) => {}
-                        Err(HwError::Timeout { .. }) => break,
+                        Ok(line) => {
+                            if let Some(m) = self.cfg.protocol.error_message(&line) {
+                                rig_said = Some(m);
+                            }
+                        }
+                        Err(HwError::LineTooLong { .. }) => {}
+                        Err(HwError::Timeout { .. }) if Instant::now() < deadline => break,
+                        Err(HwError::Timeout { .. }) => {
+                            return Err(HwError::Timeout {
+                                what: format!(
+                                    "{}: no answer starting with {:?} to the hello line {hello:?}; is the firmware running and the baud rate right?{}",
+                                    tr.describe(),
+                                    self.cfg.protocol.hello_reply,
+                                    said(&rig_said)
+                                ),
+                                after: self.cfg.connect_timeout,
+                            });
+                        }
+                        Err(HwError::Closed(how)) => {
+                            return Err(HwError::Closed(format!("{how}{}", said(&rig_said))))
+                        }
                         Err(e) => return Err(e),
                     }
                 }
@@ -468,28 +522,49 @@ impl Tom1aBlock {
         Ok(())
     }
 
-    fn exchange(&mut self, line: &str) -> Result<[f64; 3], HwError> {
+    /// Send `line` and wait at most `timeout` for its reply. Every line already received is
+    /// stray first (counted, see [`Tom1aBlock`]); a sample is refused when there are too many.
+    fn exchange(&mut self, line: &str, kind: Exchange) -> Result<[f64; 3], HwError> {
         let timeout = self.cfg.timeout;
         let link = self
             .link
             .as_mut()
             .ok_or_else(|| HwError::Closed("not connected".into()))?;
         let tr = link.transport();
+        let stale = match tr.take_stale_lines() {
+            Ok(stale) => stale,
+            // The safe command goes out even when reading failed.
+            Err(_) if kind == Exchange::SafeState => Vec::new(),
+            Err(e) => return Err(e),
+        };
+        let want = self.cfg.protocol.hello_reply.as_bytes();
+        for l in stale {
+            if self.unanswered_hellos > 0 && !want.is_empty() && l.starts_with(want) {
+                self.unanswered_hellos -= 1;
+            } else {
+                self.out_of_sync += 1;
+                self.last_stray = l;
+            }
+        }
+        if kind == Exchange::Sample && self.out_of_sync > self.cfg.max_out_of_sync {
+            return Err(HwError::OutOfSync {
+                count: self.out_of_sync,
+                limit: self.cfg.max_out_of_sync,
+                line: excerpt(&self.last_stray),
+            });
+        }
         tr.write_line(line)?;
         let deadline = Instant::now() + timeout;
         loop {
-            let reply = tr
-                .read_line(deadline.saturating_duration_since(Instant::now()))
-                .map_err(|e| match e {
-                    HwError::Timeout { what, .. } => HwError::Timeout {
-                        what,
-                        after: timeout,
-                    },
-                    e => e,
-                })?;
+            let reply = read_line_before(tr, deadline, kind).map_err(|e| match e {
+                HwError::Timeout { what, .. } => HwError::Timeout {
+                    what,
+                    after: timeout,
+                },
+                e => e,
+            })?;
             let parsed = self.cfg.protocol.parse_reply(&reply);
             // A slow firmware answers every hello the handshake repeated: skip those answers.
-            let want = self.cfg.protocol.hello_reply.as_bytes();
             if parsed.is_err()
                 && self.unanswered_hellos > 0
                 && !want.is_empty()
@@ -510,10 +585,10 @@ impl Tom1aBlock {
             let c = x.clamp(lo, hi);
             if c != *x {
                 if self.clamped == 0 && !any {
-                    eprintln!(
+                    console::line(&format!(
                         "warning: tom1a: `{}` command {} clamped to [{lo}, {hi}] at t = {t} s (further clamps are counted)",
                         INPUTS[i], *x
-                    );
+                    ));
                 }
                 any = true;
                 *x = c;
@@ -527,11 +602,16 @@ impl Tom1aBlock {
 
     fn sample(&mut self, t: f64, u: &[f64]) -> Result<(), HwError> {
         if stop_requested() {
-            return Err(HwError::Stopped);
+            return Err(HwError::Stopped { by: stop_cause() });
         }
         let v = check_inputs(t, u).map_err(HwError::Config)?;
         if self.link.is_none() {
             self.connect(t)?;
+            // A stop that came during the handshake, as its answer did: no bulb command
+            // (the link is up, so `finish` sends the safe state).
+            if stop_requested() {
+                return Err(HwError::Stopped { by: stop_cause() });
+            }
         }
         let cmd = self.clamp(t, v);
         if let Some(Link::Sim(s)) = &self.link {
@@ -539,7 +619,7 @@ impl Tom1aBlock {
         }
         let line = self.cfg.protocol.format_command(cmd[0], cmd[1], cmd[2]);
         let sent_at = Instant::now();
-        let r = self.exchange(&line)?;
+        let r = self.exchange(&line, Exchange::Sample)?;
         let latency = sent_at.elapsed().as_secs_f64();
         let (wall0, t0) = *self.first.get_or_insert((sent_at, t));
         let wall = sent_at.duration_since(wall0).as_secs_f64();
@@ -559,6 +639,30 @@ impl Tom1aBlock {
         );
         self.log_line(&row);
         Ok(())
+    }
+}
+
+/// The next line from `tr` before `deadline`. A sample's wait looks at the stop request every
+/// [`STOP_POLL`] (Ctrl-C during a handshake or a silent rig's timeout is honoured at once);
+/// the safe state's wait is never cut short by it.
+fn read_line_before(
+    tr: &mut dyn Transport,
+    deadline: Instant,
+    kind: Exchange,
+) -> Result<Vec<u8>, HwError> {
+    loop {
+        if kind == Exchange::Sample && stop_requested() {
+            return Err(HwError::Stopped { by: stop_cause() });
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        let slice = match kind {
+            Exchange::Sample => left.min(STOP_POLL),
+            Exchange::SafeState => left,
+        };
+        match tr.read_line(slice) {
+            Err(HwError::Timeout { .. }) if slice < left => continue,
+            other => return other,
+        }
     }
 }
 
@@ -631,25 +735,39 @@ impl Block for Tom1aBlock {
             return Ok(());
         }
         self.finished = true;
-        if self.clamped > 0 {
-            let (lo, hi) = self.cfg.limits;
-            eprintln!(
-                "warning: tom1a: {} of {} samples had commands clamped to [{lo}, {hi}]",
-                self.clamped, self.samples
-            );
-        }
-        if self.link.is_none() {
-            return Ok(());
-        }
-        if let Some(Link::Sim(s)) = &self.link {
-            let core = s.core.lock().unwrap_or_else(|e| e.into_inner());
-            self.sim_state_at_end = Some(core.model().physics_state());
-        }
+        // The safe command first: nothing before it may fail, panic or print (a closed
+        // stderr made a warning here panic with the bulb still on).
         let line = self
             .cfg
             .protocol
             .format_command(0.0, self.cfg.safe_fan, 0.0);
-        let result = self.exchange(&line);
+        // The virtual rig's state as the run left it (an in-process lock, nothing to fail).
+        if let Some(Link::Sim(s)) = &self.link {
+            let core = s.core.lock().unwrap_or_else(|e| e.into_inner());
+            self.sim_state_at_end = Some(core.model().physics_state());
+        }
+        let result = match self.link.is_some() {
+            true => Some(self.exchange(&line, Exchange::SafeState)),
+            false => None,
+        };
+        if self.clamped > 0 {
+            let (lo, hi) = self.cfg.limits;
+            console::line(&format!(
+                "warning: tom1a: {} of {} samples had commands clamped to [{lo}, {hi}]",
+                self.clamped, self.samples
+            ));
+        }
+        if self.out_of_sync > 0 {
+            console::line(&format!(
+                "warning: tom1a: {} reply lines answered no command (each may have delayed a reading by one sample; the run fails past `max_out_of_sync` = {}); the last one: {:?}",
+                self.out_of_sync,
+                self.cfg.max_out_of_sync,
+                excerpt(&self.last_stray)
+            ));
+        }
+        let Some(result) = result else {
+            return Ok(());
+        };
         let msg = match &result {
             Ok(_) => {
                 self.safe_sent = true;
@@ -672,7 +790,7 @@ impl Drop for Tom1aBlock {
     fn drop(&mut self) {
         if !self.finished {
             if let Err(e) = self.finish() {
-                eprintln!("warning: {e}");
+                console::line(&format!("warning: {e}"));
             }
         }
     }
@@ -701,6 +819,18 @@ fn positive(args: &BlockArgs, name: &str, default: f64) -> Result<f64, BuildErro
         Err(BuildError::param(
             name,
             format!("`{name}` must be > 0, got {v}"),
+        ))
+    }
+}
+
+fn whole(args: &BlockArgs, name: &str, default: u64) -> Result<u64, BuildError> {
+    let v = args.finite_or(name, default as f64)?;
+    if v >= 0.0 && v.fract() == 0.0 && v < 9.007e15 {
+        Ok(v as u64)
+    } else {
+        Err(BuildError::param(
+            name,
+            format!("`{name}` must be a whole number >= 0, got {v}"),
         ))
     }
 }
@@ -807,6 +937,7 @@ fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
         safe_fan: args.finite_or("safe_fan", 100.0)?,
         limits,
         protocol: proto,
+        max_out_of_sync: whole(args, "max_out_of_sync", DEFAULT_MAX_OUT_OF_SYNC)?,
         log: args.text("log")?.map(PathBuf::from),
         sim: RigOptions::default(),
     };
@@ -867,7 +998,7 @@ const TOM1A_MODEL_PARAMS: [ParamDoc; 5] = [
     MODEL_PARAMS[3],
 ];
 
-const TOM1A_PARAMS: [ParamDoc; 17] = [
+const TOM1A_PARAMS: [ParamDoc; 18] = [
     ParamDoc {
         name: "backend",
         kind: ParamKind::Text,
@@ -939,6 +1070,12 @@ const TOM1A_PARAMS: [ParamDoc; 17] = [
         kind: ParamKind::Number,
         default: Some("256"),
         doc: "maximum line length in bytes; a longer line is an error",
+    },
+    ParamDoc {
+        name: "max_out_of_sync",
+        kind: ParamKind::Number,
+        default: Some("10"),
+        doc: "reply lines that answered no command (already there before a command: duplicates, late answers, debug prints) tolerated in a run; each is counted and reported, one more ends the run with an error (safe state sent)",
     },
     ParamDoc {
         name: "log",

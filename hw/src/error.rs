@@ -76,9 +76,22 @@ pub enum HwError {
         /// How late the last sample was.
         late: Duration,
     },
-    /// SIGINT or SIGTERM arrived.
-    #[error("stopped by signal (SIGINT/SIGTERM)")]
-    Stopped,
+    /// A stop signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT) arrived.
+    #[error("stopped by {by}")]
+    Stopped {
+        /// What stopped the run ([`crate::signals::stop_cause`]: "SIGINT", ...).
+        by: &'static str,
+    },
+    /// The rig sent more reply lines that answered no command than the block tolerates.
+    #[error("{count} reply lines from the rig answered no command (more than `max_out_of_sync` = {limit}): the replies are out of step with the commands (last one {line:?}); is another program or a debug print writing to the rig's line?")]
+    OutOfSync {
+        /// Stray lines so far.
+        count: u64,
+        /// The block's `max_out_of_sync`.
+        limit: u64,
+        /// The last stray line, lossily decoded and shortened.
+        line: String,
+    },
 }
 
 impl HwError {
@@ -92,16 +105,21 @@ impl HwError {
 
     /// A protocol error about `line` (shortened to 80 characters for the message).
     pub fn protocol(message: impl Into<String>, line: &[u8]) -> HwError {
-        let text = String::from_utf8_lossy(line);
-        let mut shown: String = text.chars().take(80).collect();
-        if text.chars().count() > 80 {
-            shown.push_str("...");
-        }
         HwError::Protocol {
             message: message.into(),
-            line: shown,
+            line: excerpt(line),
         }
     }
+}
+
+/// A received line for a message: lossily decoded, at most 80 characters and `...`.
+pub fn excerpt(line: &[u8]) -> String {
+    let text = String::from_utf8_lossy(line);
+    let mut shown: String = text.chars().take(80).collect();
+    if text.chars().count() > 80 {
+        shown.push_str("...");
+    }
+    shown
 }
 
 impl From<HwError> for BlockError {

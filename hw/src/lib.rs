@@ -12,13 +12,16 @@
 //! * [`rig`]: the virtual rig server (TCP, pty, in-memory) with watchdog and fault injection;
 //! * [`realtime`]: the pacer that holds a run to the wall clock;
 //! * [`cli`]: what the command line calls (`--rig`, `rig serve`);
-//! * [`signals`]: SIGINT/SIGTERM as a polled stop request, so a stopped run still ends with
-//!   the rig in its safe state.
+//! * [`signals`]: SIGINT, SIGTERM, SIGHUP and SIGQUIT as a polled stop request, so a stopped
+//!   run still ends with the rig in its safe state;
+//! * [`console`]: messages on stderr that cannot panic (a closed stderr must not stop the
+//!   safe state).
 
 #![warn(missing_docs)]
 
 pub mod block;
 pub mod cli;
+pub mod console;
 pub mod error;
 pub mod model;
 pub mod protocol;
@@ -33,5 +36,5 @@ pub use block::{register, Tom1aBlock, Tom1aConfig, Tom1aModelBlock};
 pub use error::HwError;
 pub use realtime::{OverrunPolicy, Pacer, PacerReport};
 pub use rig::{serve_pty, serve_tcp, RigOptions, RigServer};
-pub use signals::{install_stop_signal_handler, stop_requested};
+pub use signals::{install_stop_signal_handler, stop_exit_code, stop_requested};
 pub use transport::Backend;

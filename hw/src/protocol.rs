@@ -421,6 +421,35 @@ impl LineBuffer {
         self.buf.len()
     }
 
+    /// Take every line received so far that nobody asked for: the complete lines (an
+    /// over-long one cut to the maximum length), and the unfinished one, whose rest is then
+    /// dropped when it arrives (it began before the command about to be sent, so it cannot
+    /// be its answer). The remainder of an over-long line already reported is not counted.
+    pub fn take_stale(&mut self) -> Vec<Vec<u8>> {
+        let mut stale = Vec::new();
+        while let Some(nl) = self.buf.iter().position(|c| *c == b'\n') {
+            let mut line: Vec<u8> = self.buf.drain(..=nl).collect();
+            line.pop();
+            if line.last() == Some(&b'\r') {
+                line.pop();
+            }
+            if std::mem::take(&mut self.discarding) {
+                continue;
+            }
+            line.truncate(self.max);
+            stale.push(line);
+        }
+        if !self.buf.is_empty() {
+            let mut partial = std::mem::take(&mut self.buf);
+            if !self.discarding {
+                partial.truncate(self.max);
+                stale.push(partial);
+            }
+            self.discarding = true;
+        }
+        stale
+    }
+
     /// The next complete line (without `\n` and a trailing `\r`), an over-long-line error, or
     /// `None` when no complete line is buffered yet.
     pub fn next_line(&mut self) -> Option<Result<Vec<u8>>> {

@@ -5,14 +5,23 @@
 //! `anchor + (t − t0)/speed`, waking [`SPIN`] early and spinning the rest, then record how late
 //! they returned (jitter). A hit already later than the overrun threshold is an overrun; with
 //! [`OverrunPolicy::Abort`] too many in a row is an error.
+//!
+//! The sleep is cut in slices of at most [`STOP_POLL`] with a look at the stop request
+//! between them: one solver step of a diagram without sample times may be many seconds of
+//! wall time, and Ctrl-C must not wait for its end.
 
 use std::fmt;
 use std::time::{Duration, Instant};
 
+use crate::console;
 use crate::error::{HwError, Result};
+use crate::signals::{stop_cause, stop_requested};
 
 /// How long before a deadline the pacer stops sleeping and spins.
 pub const SPIN: Duration = Duration::from_micros(1500);
+
+/// The longest the pacer sleeps without looking at the stop request.
+pub const STOP_POLL: Duration = Duration::from_millis(5);
 
 /// What to do about deadline overruns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -105,7 +114,8 @@ impl Pacer {
     }
 
     /// Wait until simulation time `t_sim` is due. The first call only anchors the clock.
-    /// Returns the error of [`OverrunPolicy::Abort`] when too many overruns came in a row.
+    /// Returns the error of [`OverrunPolicy::Abort`] when too many overruns came in a row,
+    /// and [`HwError::Stopped`] within [`STOP_POLL`] of a stop signal.
     pub fn wait_until(&mut self, t_sim: f64) -> Result<()> {
         let now = Instant::now();
         let (anchor, t0) = *self.anchor.get_or_insert((now, t_sim));
@@ -118,9 +128,13 @@ impl Pacer {
         let deadline = anchor + offset;
         let mut now = Instant::now();
         if deadline > now {
-            let left = deadline - now;
-            if left > SPIN {
-                std::thread::sleep(left - SPIN);
+            while deadline.saturating_duration_since(now) > SPIN {
+                if stop_requested() {
+                    return Err(HwError::Stopped { by: stop_cause() });
+                }
+                let left = deadline - now - SPIN;
+                std::thread::sleep(left.min(STOP_POLL));
+                now = Instant::now();
             }
             loop {
                 now = Instant::now();
@@ -152,10 +166,10 @@ impl Pacer {
                 _ => {
                     if !self.warned {
                         self.warned = true;
-                        eprintln!(
+                        console::line(&format!(
                             "warning: real-time deadline missed by {:.3} ms at t = {t_sim} s (further overruns are only counted)",
                             j * 1e3
-                        );
+                        ));
                     }
                 }
             }

@@ -1,26 +1,46 @@
-//! A process-wide stop request raised by SIGINT or SIGTERM.
+//! A process-wide stop request raised by SIGINT, SIGTERM, SIGHUP or SIGQUIT.
 //!
-//! The handler only stores to an atomic (async-signal-safe). The run loop, and the `tom1a`
-//! block at every sample, poll [`stop_requested`]; the block then fails its update with
-//! "stopped by signal", the engine calls `finish()` and the rig gets its safe state. A second
-//! signal while a stop is already pending exits at once (status 130): a stuck run can still
-//! be killed with a second Ctrl-C (the rig's own watchdog then makes it safe within 1 s).
+//! The handler only stores to atomics (async-signal-safe). The run loop, the pacer while it
+//! sleeps, and the `tom1a` block at every sample and while it waits for the rig, poll
+//! [`stop_requested`] every few milliseconds; the block then fails with "stopped by SIGINT",
+//! the engine calls `finish()` and the rig gets its safe state. The four signals are the ways
+//! a run is ended from outside that a process can catch: Ctrl-C, `kill`, the terminal or ssh
+//! session going away (SIGHUP) and Ctrl-\ (SIGQUIT, whose default action would dump core with
+//! the bulb on). The CLI then exits with the conventional status 128 + the signal's number
+//! ([`stop_exit_code`]).
+//!
+//! A second signal while a stop is already pending exits at once (status 128 + its number): a
+//! stuck run can still be killed with a second Ctrl-C (the rig's own watchdog then makes it
+//! safe within 1 s).
+//!
+//! SIGPIPE is ignored (Rust's runtime does so already; we say it here because the safety of
+//! the rig depends on it): a closed stderr or a vanished TCP peer is an error returned by the
+//! write, never a silent death before the safe state is sent.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 static STOP: AtomicBool = AtomicBool::new(false);
+/// The number of the first signal that requested the stop (0: none, or [`request_stop`]).
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
 
-extern "C" fn on_signal(_sig: libc::c_int) {
-    if STOP.swap(true, Ordering::SeqCst) {
+/// The signals that stop a run cleanly.
+pub const STOP_SIGNALS: [libc::c_int; 4] =
+    [libc::SIGINT, libc::SIGTERM, libc::SIGHUP, libc::SIGQUIT];
+
+extern "C" fn on_signal(sig: libc::c_int) {
+    // The number first, then the flag: whoever sees the flag also sees which signal it was.
+    let first = SIGNAL
+        .compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst)
+        .is_ok();
+    if STOP.swap(true, Ordering::SeqCst) || !first {
         // SAFETY: _exit is async-signal-safe.
-        unsafe { libc::_exit(130) };
+        unsafe { libc::_exit(128 + sig) };
     }
 }
 
-/// Install the SIGINT and SIGTERM handlers (idempotent). Returns an error message when
-/// `sigaction` fails.
+/// Install the handlers of [`STOP_SIGNALS`] and ignore SIGPIPE (idempotent).
 pub fn install_stop_signal_handler() -> Result<(), crate::HwError> {
-    for sig in [libc::SIGINT, libc::SIGTERM] {
+    for sig in STOP_SIGNALS {
         // SAFETY: a zeroed sigaction with a valid handler and an empty mask is well formed.
         let rc = unsafe {
             let mut sa: libc::sigaction = std::mem::zeroed();
@@ -31,25 +51,63 @@ pub fn install_stop_signal_handler() -> Result<(), crate::HwError> {
         };
         if rc != 0 {
             return Err(crate::HwError::io(
-                "installing the SIGINT/SIGTERM handler",
+                format!("installing the {} handler", signal_name(sig)),
                 std::io::Error::last_os_error(),
             ));
         }
     }
+    // SAFETY: setting a signal's disposition to SIG_IGN has no preconditions.
+    if unsafe { libc::signal(libc::SIGPIPE, libc::SIG_IGN) } == libc::SIG_ERR {
+        return Err(crate::HwError::io(
+            "ignoring SIGPIPE",
+            std::io::Error::last_os_error(),
+        ));
+    }
     Ok(())
 }
 
-/// Has SIGINT or SIGTERM arrived since the start (or the last [`clear_stop_request`])?
+/// Has a stop signal arrived since the start (or the last [`clear_stop_request`])?
 pub fn stop_requested() -> bool {
     STOP.load(Ordering::SeqCst)
 }
 
-/// Raise the stop request from code (as a signal would).
+/// The signal that requested the stop, if a signal did.
+pub fn stop_signal() -> Option<libc::c_int> {
+    match SIGNAL.load(Ordering::SeqCst) {
+        0 => None,
+        sig => Some(sig),
+    }
+}
+
+/// The exit status a process stopped by a signal should end with: 128 + its number (130 for
+/// SIGINT, 143 for SIGTERM, 129 for SIGHUP, 131 for SIGQUIT), as a shell reports it.
+pub fn stop_exit_code() -> Option<u8> {
+    stop_signal().and_then(|sig| u8::try_from(128 + sig).ok())
+}
+
+/// What stopped the run, for messages: "SIGINT", ..., or "a stop request".
+pub fn stop_cause() -> &'static str {
+    stop_signal().map_or("a stop request", signal_name)
+}
+
+/// The name of a stop signal ("SIGINT"); "a signal" for any other number.
+pub fn signal_name(sig: libc::c_int) -> &'static str {
+    match sig {
+        libc::SIGINT => "SIGINT",
+        libc::SIGTERM => "SIGTERM",
+        libc::SIGHUP => "SIGHUP",
+        libc::SIGQUIT => "SIGQUIT",
+        _ => "a signal",
+    }
+}
+
+/// Raise the stop request from code (as a signal would, but without a signal number).
 pub fn request_stop() {
     STOP.store(true, Ordering::SeqCst);
 }
 
 /// Forget a stop request (for tests, or a CLI that runs several diagrams).
 pub fn clear_stop_request() {
+    SIGNAL.store(0, Ordering::SeqCst);
     STOP.store(false, Ordering::SeqCst);
 }

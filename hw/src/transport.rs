@@ -28,8 +28,12 @@ pub trait Transport: Send {
     /// The next line (without its newline), waiting at most `timeout`.
     fn read_line(&mut self, timeout: Duration) -> Result<Vec<u8>>;
 
-    /// Drop anything already received and not yet read (stale replies).
-    fn discard_input(&mut self) {}
+    /// Take every line already received and not yet read, without waiting: before a
+    /// command, these are stale or unsolicited (they cannot answer a command not yet sent).
+    /// An unfinished line counts too, and its rest is dropped when it arrives.
+    fn take_stale_lines(&mut self) -> Result<Vec<Vec<u8>>> {
+        Ok(Vec::new())
+    }
 
     /// A short name for messages (`tcp:127.0.0.1:5555`).
     fn describe(&self) -> &str;
@@ -44,6 +48,31 @@ pub trait ByteStream: Send {
     fn write_all_flush(&mut self, bytes: &[u8]) -> io::Result<()>;
     /// Drop buffered input, where the stream can.
     fn clear_input(&mut self) {}
+    /// Read some bytes only if some are there now: `Ok(None)` when nothing is (or the stream
+    /// cannot tell), `Ok(Some(0))` at end of stream.
+    fn read_ready(&mut self, _buf: &mut [u8]) -> io::Result<Option<usize>> {
+        Ok(None)
+    }
+}
+
+/// Is `fd` readable (data or end of stream) right now?
+fn readable_now(fd: std::os::fd::RawFd) -> io::Result<bool> {
+    let mut fds = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    loop {
+        // SAFETY: one valid pollfd; timeout 0 does not block.
+        let rc = unsafe { libc::poll(&mut fds, 1, 0) };
+        if rc >= 0 {
+            return Ok(rc > 0);
+        }
+        let e = io::Error::last_os_error();
+        if e.kind() != io::ErrorKind::Interrupted {
+            return Err(e);
+        }
+    }
 }
 
 /// Line framing over a [`ByteStream`].
@@ -131,19 +160,23 @@ impl<S: ByteStream> Transport for LineTransport<S> {
         }
     }
 
-    fn discard_input(&mut self) {
-        self.stream.clear_input();
-        self.lines = LineBuffer::new(self.lines_max());
+    fn take_stale_lines(&mut self) -> Result<Vec<Vec<u8>>> {
+        let mut chunk = [0u8; 512];
+        // Bounded: a peer that floods faster than we read must not keep us here.
+        for _ in 0..64 {
+            match self.stream.read_ready(&mut chunk) {
+                Ok(Some(0)) | Ok(None) => break,
+                Ok(Some(n)) => self.lines.push(&chunk[..n]),
+                Err(e) if is_timeout(&e) || e.kind() == io::ErrorKind::Interrupted => break,
+                Err(e) if is_closed(&e) => break,
+                Err(e) => return Err(HwError::io(format!("reading from {}", self.name), e)),
+            }
+        }
+        Ok(self.lines.take_stale())
     }
 
     fn describe(&self) -> &str {
         &self.name
-    }
-}
-
-impl<S> LineTransport<S> {
-    fn lines_max(&self) -> usize {
-        self.lines.max_len()
     }
 }
 
@@ -155,6 +188,13 @@ impl ByteStream for TcpStream {
     fn write_all_flush(&mut self, bytes: &[u8]) -> io::Result<()> {
         self.write_all(bytes)?;
         self.flush()
+    }
+    fn read_ready(&mut self, buf: &mut [u8]) -> io::Result<Option<usize>> {
+        use std::os::fd::AsRawFd;
+        if !readable_now(self.as_raw_fd())? {
+            return Ok(None);
+        }
+        self.read(buf).map(Some)
     }
 }
 
@@ -206,6 +246,13 @@ impl ByteStream for SerialStream {
     fn clear_input(&mut self) {
         use serialport::SerialPort;
         let _ = self.port.clear(serialport::ClearBuffer::Input);
+    }
+    fn read_ready(&mut self, buf: &mut [u8]) -> io::Result<Option<usize>> {
+        use std::os::fd::AsRawFd;
+        if !readable_now(self.port.as_raw_fd())? {
+            return Ok(None);
+        }
+        self.port.read(buf).map(Some)
     }
 }
 
@@ -266,6 +313,19 @@ impl ByteStream for MemoryStream {
     fn clear_input(&mut self) {
         self.pending.clear();
         while self.rx.try_recv().is_ok() {}
+    }
+    fn read_ready(&mut self, buf: &mut [u8]) -> io::Result<Option<usize>> {
+        if self.pending.is_empty() {
+            match self.rx.try_recv() {
+                Ok(b) => self.pending = b,
+                Err(mpsc::TryRecvError::Empty) => return Ok(None),
+                Err(mpsc::TryRecvError::Disconnected) => return Ok(Some(0)),
+            }
+        }
+        let n = self.pending.len().min(buf.len());
+        buf[..n].copy_from_slice(&self.pending[..n]);
+        self.pending.drain(..n);
+        Ok(Some(n))
     }
 }
 

@@ -75,6 +75,11 @@ impl Proc {
         Proc { child, out, err }
     }
 
+    /// The process id (to send it signals).
+    pub fn id(&self) -> u32 {
+        self.child.id()
+    }
+
     /// Wait at most `limit`; on timeout the process is killed and the test fails.
     pub fn wait(mut self, limit: Duration) -> (ExitStatus, String) {
         let deadline = Instant::now() + limit;

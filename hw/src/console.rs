@@ -1,0 +1,17 @@
+//! Messages for the operator on stderr, written so that they cannot stop anything.
+//!
+//! `eprintln!` panics when stderr cannot be written (the reader of a pipe went away, the
+//! terminal or ssh session closed): on the way to the rig's safe state that panic would leave
+//! the bulb on. Every message of the live path goes through [`line`] instead, which reports
+//! whether the line went out and otherwise carries on.
+
+use std::io::Write;
+
+/// Write `text` and a newline to stderr in one write; `false` when stderr is gone (the
+/// message is lost, nothing else happens).
+pub fn line(text: &str) -> bool {
+    let mut bytes = Vec::with_capacity(text.len() + 1);
+    bytes.extend_from_slice(text.as_bytes());
+    bytes.push(b'\n');
+    std::io::stderr().lock().write_all(&bytes).is_ok()
+}
