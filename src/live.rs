@@ -79,6 +79,15 @@ impl RigEdit {
     }
 }
 
+fn parse_idle_timeout(s: &str) -> Result<std::time::Duration, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1e6 => Ok(std::time::Duration::from_secs_f64(v)),
+        _ => Err(format!(
+            "--idle-timeout {s}: expected a positive number of seconds (at most 1e6), e.g. 10"
+        )),
+    }
+}
+
 fn parse_overrun(s: &str) -> Result<OverrunPolicy, String> {
     if s == "warn" {
         return Ok(OverrunPolicy::Warn);
@@ -180,6 +189,10 @@ pub enum RigCommand {
         /// Fan level of the safe state, %.
         #[arg(long = "safe-fan", default_value = "100")]
         safe_fan: f64,
+        /// Drop a TCP client that sends nothing for this many seconds (wall time), so that it
+        /// cannot lock other clients out; the rig's watchdog has made it safe long before.
+        #[arg(long = "idle-timeout", value_name = "SECONDS", default_value = "10")]
+        idle_timeout: String,
     },
 }
 
@@ -190,8 +203,10 @@ pub fn rig_command(args: &RigArgs) -> Result<(), String> {
             pty,
             speed,
             safe_fan,
+            idle_timeout,
         } => {
             let speed = blocksim_hw::cli::parse_speed(speed).map_err(|e| e.to_string())?;
+            let idle_timeout = parse_idle_timeout(idle_timeout)?;
             if !(0.0..=100.0).contains(safe_fan) {
                 return Err(format!("--safe-fan {safe_fan}: must lie in [0, 100] %"));
             }
@@ -199,6 +214,7 @@ pub fn rig_command(args: &RigArgs) -> Result<(), String> {
             let options = blocksim_hw::RigOptions {
                 speed,
                 safe_fan: *safe_fan,
+                idle_timeout,
                 ..Default::default()
             };
             let mut server = if *pty {

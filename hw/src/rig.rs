@@ -8,7 +8,8 @@
 //! on a manual clock for the `sim` backend, so offline runs take the real protocol path.
 //! [`Fault`]s make it misbehave on purpose, for tests.
 
-use std::net::{SocketAddr, TcpListener};
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -109,7 +110,18 @@ pub struct RigOptions {
     pub fault: Fault,
     /// Good replies to set commands before the fault starts.
     pub fault_after: u64,
+    /// The TCP server drops a client that sends nothing for this long (wall time; the
+    /// watchdog has made the rig safe long before), so it cannot lock others out.
+    pub idle_timeout: Duration,
 }
+
+/// Default of [`RigOptions::idle_timeout`]: ten watchdog periods.
+pub const DEFAULT_IDLE_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// How long the TCP server waits for a client to take a reply (or the busy line) before it
+/// takes the client for one that does not read, and drops it. Well under a second, so that a
+/// stop of the server never waits longer.
+pub const WRITE_TIMEOUT: Duration = Duration::from_millis(200);
 
 impl Default for RigOptions {
     fn default() -> RigOptions {
@@ -125,6 +137,7 @@ impl Default for RigOptions {
             ),
             fault: Fault::None,
             fault_after: 0,
+            idle_timeout: DEFAULT_IDLE_TIMEOUT,
         }
     }
 }
@@ -295,15 +308,23 @@ pub enum ConnectionEnd {
     Stopped,
     /// The `Close` fault closed it.
     FaultClosed,
+    /// The client sent nothing for the idle timeout.
+    Idle,
+    /// A reply could not be written within the transport's write timeout: the client does
+    /// not read.
+    NotReading,
 }
 
-/// Serve the protocol over `t` until the client goes away, `stop` is raised, or a `Close`
-/// fault. The model advances to `clock` at every line and at least every 50 ms.
+/// Serve the protocol over `t` until the client goes away, `stop` is raised, a `Close`
+/// fault, the client sends nothing for `idle` (when given; it is told why in an `E` line) or
+/// a write times out (a client that does not read). The model advances to `clock` at every
+/// line and at least every 50 ms.
 pub fn serve_connection(
     t: &mut dyn Transport,
     core: &Mutex<RigCore>,
     clock: &dyn Clock,
     stop: &AtomicBool,
+    idle: Option<Duration>,
 ) -> Result<ConnectionEnd> {
     let (fault, fault_after, max_line) = {
         let c = lock(core);
@@ -315,14 +336,25 @@ pub fn serve_connection(
     };
     let mut good: u64 = 0;
     let mut failed_writes = 0u32;
+    let mut last_line = Instant::now();
     loop {
         if stop.load(Ordering::SeqCst) {
             return Ok(ConnectionEnd::Stopped);
         }
         let line = match t.read_line(Duration::from_millis(50)) {
-            Ok(l) => l,
+            Ok(l) => {
+                last_line = Instant::now();
+                l
+            }
             Err(HwError::Timeout { .. }) => {
                 lock(core).sync(clock.now());
+                if let Some(idle) = idle.filter(|d| last_line.elapsed() >= *d) {
+                    let _ = t.write_line(&format!(
+                        "E idle for {:.1} s: the virtual rig closes this connection (its watchdog has made the rig safe)",
+                        idle.as_secs_f64()
+                    ));
+                    return Ok(ConnectionEnd::Idle);
+                }
                 continue;
             }
             Err(HwError::LineTooLong { max }) => {
@@ -364,14 +396,24 @@ pub fn serve_connection(
             bytes.push(b'\n');
             // A failed write does not end the connection by itself: like firmware, go on
             // handling what was received (a safe command may be queued behind it); reading
-            // tells when the client is really gone.
-            if t.write_bytes(&bytes).is_err() {
-                failed_writes += 1;
-                if failed_writes > 100 {
-                    return Ok(ConnectionEnd::ClientGone);
+            // tells when the client is really gone. A write that timed out does: the
+            // client does not read, and waiting on it would hold up a stop of the server.
+            match t.write_bytes(&bytes) {
+                Ok(()) => failed_writes = 0,
+                Err(HwError::Io { source, .. })
+                    if matches!(
+                        source.kind(),
+                        std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock
+                    ) =>
+                {
+                    return Ok(ConnectionEnd::NotReading)
                 }
-            } else {
-                failed_writes = 0;
+                Err(_) => {
+                    failed_writes += 1;
+                    if failed_writes > 100 {
+                        return Ok(ConnectionEnd::ClientGone);
+                    }
+                }
             }
         }
     }
@@ -455,6 +497,12 @@ impl Drop for RigServer {
 
 /// Serve the rig on TCP at `addr` (e.g. `127.0.0.1:5555`, or port 0 for an ephemeral one),
 /// one client at a time, in real time times `options.speed`. Returns once listening.
+///
+/// The connection is served on its own thread, so the listener keeps answering: a second
+/// client gets [`BUSY`] and is closed at once instead of hanging in its handshake. A client
+/// silent for [`RigOptions::idle_timeout`] is dropped, so is one that does not take its
+/// replies within [`WRITE_TIMEOUT`]; a stop shuts the connection's socket down, so the server
+/// ends within [`WRITE_TIMEOUT`] plus 50 ms whatever the client does.
 pub fn serve_tcp(addr: &str, options: RigOptions) -> Result<RigServer> {
     check_speed(options.speed)?;
     let listener =
@@ -465,33 +513,53 @@ pub fn serve_tcp(addr: &str, options: RigOptions) -> Result<RigServer> {
     listener
         .set_nonblocking(true)
         .map_err(|e| HwError::io("configuring the listener", e))?;
-    let clock = RealClock::new(options.speed);
+    let clock = Arc::new(RealClock::new(options.speed));
     let max_line = options.protocol.max_line;
+    let idle = options.idle_timeout;
     let core = Arc::new(Mutex::new(RigCore::new(options)?));
     let stop = Arc::new(AtomicBool::new(false));
     let (core2, stop2) = (core.clone(), stop.clone());
     let thread = std::thread::Builder::new()
         .name("tom1a-rig-tcp".into())
         .spawn(move || -> Result<()> {
-            while !stop2.load(Ordering::SeqCst) {
+            let mut active: Option<Connection> = None;
+            let result = loop {
+                if stop2.load(Ordering::SeqCst) {
+                    break Ok(());
+                }
+                if let Some(c) = active.take_if(|c| c.thread.is_finished()) {
+                    if let Err(e) = c.join() {
+                        break Err(e);
+                    }
+                }
                 match listener.accept() {
                     Ok((stream, peer)) => {
-                        stream
-                            .set_nonblocking(false)
-                            .map_err(|e| HwError::io("configuring a connection", e))?;
-                        let _ = stream.set_nodelay(true);
-                        let mut t =
-                            LineTransport::new(stream, max_line, format!("tcp client {peer}"));
-                        serve_connection(&mut t, &core2, &clock, &stop2)?;
+                        if active.is_some() {
+                            refuse_busy(stream);
+                            continue;
+                        }
+                        match Connection::start(
+                            stream, peer, max_line, idle, &core2, &clock, &stop2,
+                        ) {
+                            Ok(c) => active = Some(c),
+                            Err(e) => break Err(e),
+                        }
                     }
                     Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                        lock(&core2).sync(clock.now());
+                        if active.is_none() {
+                            lock(&core2).sync(clock.now());
+                        }
                         std::thread::sleep(Duration::from_millis(10));
                     }
-                    Err(e) => return Err(HwError::io("accepting a connection", e)),
+                    Err(e) => break Err(HwError::io("accepting a connection", e)),
                 }
+            };
+            if let Some(c) = active {
+                // Unblocks a write to a client that does not read at once.
+                let _ = c.socket.shutdown(std::net::Shutdown::Both);
+                c.join()?;
             }
-            Ok(())
+            result
         })
         .map_err(|e| HwError::io("starting the rig thread", e))?;
     Ok(RigServer {
@@ -501,6 +569,83 @@ pub fn serve_tcp(addr: &str, options: RigOptions) -> Result<RigServer> {
         core,
         thread: Some(thread),
     })
+}
+
+/// The line a second TCP client gets before the server closes its connection.
+pub const BUSY: &str = "E busy: the virtual rig serves one client at a time and another one is connected; try again when its run has ended";
+
+/// The client being served by [`serve_tcp`], on its own thread.
+struct Connection {
+    /// A handle on the client's socket, to shut it down when the server stops.
+    socket: TcpStream,
+    thread: JoinHandle<Result<ConnectionEnd>>,
+}
+
+impl Connection {
+    fn start(
+        stream: TcpStream,
+        peer: SocketAddr,
+        max_line: usize,
+        idle: Duration,
+        core: &Arc<Mutex<RigCore>>,
+        clock: &Arc<RealClock>,
+        stop: &Arc<AtomicBool>,
+    ) -> Result<Connection> {
+        let configure = |stream: &TcpStream| -> std::io::Result<TcpStream> {
+            stream.set_nonblocking(false)?;
+            stream.set_nodelay(true)?;
+            stream.set_write_timeout(Some(WRITE_TIMEOUT))?;
+            stream.try_clone()
+        };
+        let socket =
+            configure(&stream).map_err(|e| HwError::io(format!("configuring {peer}"), e))?;
+        let (core, clock, stop) = (core.clone(), clock.clone(), stop.clone());
+        let thread = std::thread::Builder::new()
+            .name("tom1a-rig-client".into())
+            .spawn(move || {
+                let mut t = LineTransport::new(stream, max_line, format!("tcp client {peer}"));
+                serve_connection(&mut t, &core, clock.as_ref(), &stop, Some(idle))
+            })
+            .map_err(|e| HwError::io("starting a connection thread", e))?;
+        Ok(Connection { socket, thread })
+    }
+
+    fn join(self) -> Result<()> {
+        match self.thread.join() {
+            Ok(end) => end.map(|_| ()),
+            Err(_) => Err(HwError::Config("a rig connection thread panicked".into())),
+        }
+    }
+}
+
+/// Tell a second client that the rig is busy, and close its connection: the line first, then
+/// the end of our side, then whatever it sent is read away (closing with unread input would
+/// reset the connection and could lose the line). On a thread of its own, bounded in time.
+fn refuse_busy(stream: TcpStream) {
+    let _ = std::thread::Builder::new()
+        .name("tom1a-rig-busy".into())
+        .spawn(move || {
+            let mut stream = stream;
+            let _ = stream.set_nonblocking(false);
+            let _ = stream.set_write_timeout(Some(WRITE_TIMEOUT));
+            let _ = stream.set_read_timeout(Some(Duration::from_millis(100)));
+            let _ = stream.write_all(format!("{BUSY}\n").as_bytes());
+            let _ = stream.shutdown(std::net::Shutdown::Write);
+            let mut sink = [0u8; 512];
+            let until = Instant::now() + Duration::from_secs(1);
+            while Instant::now() < until {
+                match stream.read(&mut sink) {
+                    Ok(0) => break,
+                    Ok(_) => {}
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                        ) => {}
+                    Err(_) => break,
+                }
+            }
+        });
 }
 
 fn check_speed(speed: f64) -> Result<()> {
@@ -533,7 +678,8 @@ pub fn serve_pty(options: RigOptions) -> Result<RigServer> {
             // stream for us: serve until stopped.
             let mut t = LineTransport::new(pty, max_line, name);
             while !stop2.load(Ordering::SeqCst) {
-                if serve_connection(&mut t, &core2, &clock, &stop2)? != ConnectionEnd::Stopped {
+                if serve_connection(&mut t, &core2, &clock, &stop2, None)? != ConnectionEnd::Stopped
+                {
                     std::thread::sleep(Duration::from_millis(10));
                 }
             }
@@ -594,7 +740,7 @@ pub fn spawn_sim(options: RigOptions) -> Result<SimRig> {
         .name("tom1a-rig-sim".into())
         .spawn(move || {
             let stop = AtomicBool::new(false);
-            let _ = serve_connection(&mut rig, &core2, &clock2, &stop);
+            let _ = serve_connection(&mut rig, &core2, &clock2, &stop, None);
         })
         .map_err(|e| HwError::io("starting the sim rig thread", e))?;
     Ok(SimRig {

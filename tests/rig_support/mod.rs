@@ -160,6 +160,27 @@ impl RigProcess {
         rig
     }
 
+    /// The process id (to send it signals).
+    pub fn id(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Wait at most `limit` for the process to end by itself; on timeout it is killed and the
+    /// test fails.
+    pub fn wait(&mut self, limit: Duration) -> ExitStatus {
+        let deadline = Instant::now() + limit;
+        loop {
+            if let Some(s) = self.child.try_wait().unwrap() {
+                return s;
+            }
+            if Instant::now() > deadline {
+                self.kill();
+                panic!("`rig serve` did not end within {limit:?}");
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
     /// SIGKILL: no chance to say goodbye.
     pub fn kill(&mut self) {
         let _ = self.child.kill();
