@@ -164,6 +164,23 @@ impl Template {
             }
         }
         flush(&mut lit, &mut segments);
+        // A number is read greedily: a literal right after a field must not be able to
+        // continue it, or what the rig writes cannot be read back (`{temperature}.` writes
+        // `30.` for 30 and reads `30.` as the number; the fuzz target found it).
+        for pair in segments.windows(2) {
+            if let [Segment::Field(i, _), Segment::Lit(b)] = pair {
+                if let Some(c) = b
+                    .first()
+                    .filter(|c| c.is_ascii_digit() || b".eE".contains(c))
+                {
+                    return Err(err(format!(
+                        "`{{{}}}` is followed directly by `{}`, which could continue its number: put a space or another character between them",
+                        names[*i],
+                        *c as char
+                    )));
+                }
+            }
+        }
         for r in required {
             if let Some(idx) = names.iter().position(|n| n == r) {
                 if !present[idx] {
@@ -201,16 +218,20 @@ impl Template {
     }
 
     /// Fill in the values (in field order). A field without precision is written in the
-    /// shortest form that reads back exactly; `{_}` is written as `0`.
+    /// shortest form that reads back exactly; `{_}` is written as `0` (`1` when the text after
+    /// it starts with `0`, where the skipped token ends).
     pub fn format(&self, values: [f64; 3]) -> String {
         let mut out = String::new();
-        for s in &self.segments {
+        for (k, s) in self.segments.iter().enumerate() {
             match s {
                 Segment::Lit(b) => out.push_str(&String::from_utf8_lossy(b)),
                 Segment::Space => out.push(' '),
                 Segment::Field(i, Some(p)) => out.push_str(&format!("{:.*}", p, values[*i])),
                 Segment::Field(i, None) => out.push_str(&format!("{}", values[*i])),
-                Segment::Skip => out.push('0'),
+                Segment::Skip => match self.segments.get(k + 1) {
+                    Some(Segment::Lit(b)) if b.first() == Some(&b'0') => out.push('1'),
+                    _ => out.push('0'),
+                },
             }
         }
         out
@@ -609,6 +630,46 @@ mod tests {
         let c = Template::command("{{set}} {bulb:.1},{fan:.0}").unwrap();
         assert_eq!(c.format([12.34, 50.0, 0.0]), "{set} 12.3,50");
         assert_eq!(c.parse(b"{set} 12.3,50").unwrap(), [12.3, 50.0, 0.0]);
+    }
+
+    /// Fuzz finding (fuzz/seeds/rig_reply/finding_field_then_dot): `{temperature}.` was
+    /// accepted, wrote 30000000 as `30000000.` and could not read that back (the number took
+    /// the dot). A literal that could continue a number may not follow a field.
+    #[test]
+    fn a_literal_that_could_continue_a_number_may_not_follow_a_field() {
+        let e = Template::reply("{temperature}.").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "bad template \"{temperature}.\": `{temperature}` is followed directly by `.`, which could continue its number: put a space or another character between them"
+        );
+        for bad in [
+            "R {temperature}.{light}",
+            "{temperature}5",
+            "{temperature}e5",
+            "{temperature}E",
+        ] {
+            assert!(Template::reply(bad).is_err(), "{bad}");
+        }
+        // Found reading the fuzz target's invariant: `{_}` was written as `0` even where the
+        // text after it starts with `0`, the byte at which the skip stops.
+        let t = Template::reply("{_}0 {temperature}").unwrap();
+        assert_eq!(t.format([1.0, 0.0, 0.0]), "10 1");
+        assert_eq!(t.parse(b"10 1").unwrap(), [1.0, 0.0, 0.0]);
+        let t = Template::reply("T{temperature}C,{light}%").unwrap();
+        assert_eq!(t.format([30000000.0, 2.5, 0.0]), "T30000000C,2.5%");
+        assert_eq!(t.parse(b"T30000000C,2.5%").unwrap(), [30000000.0, 2.5, 0.0]);
+    }
+
+    #[test]
+    fn stale_lines_are_taken_with_the_unfinished_one() {
+        let mut b = LineBuffer::new(8);
+        b.push(b"R 1 2 3\nabcdefghijkl\nR 4");
+        let stale = b.take_stale();
+        assert_eq!(stale, [&b"R 1 2 3"[..], b"abcdefgh", b"R 4"]);
+        // The rest of the unfinished line is dropped when it comes; the next line is read.
+        b.push(b" 5 6\nR 7 8 9\n");
+        assert_eq!(b.next_line().unwrap().unwrap(), b"R 7 8 9");
+        assert!(b.take_stale().is_empty());
     }
 
     #[test]
