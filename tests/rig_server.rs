@@ -131,3 +131,21 @@ fn sigterm_stops_the_server_with_a_client_that_never_reads() {
     let status = rig.wait(Duration::from_secs(10));
     assert!(status.success(), "{status:?}");
 }
+
+#[test]
+fn a_client_right_after_the_last_one_is_not_busy() {
+    // Runs started back to back (a script, --family): the first client's close and the next
+    // one's connect may reach the server in either order within a few microseconds.
+    let rig = RigProcess::start(&["--tcp", "127.0.0.1:0"]);
+    for k in 0..20 {
+        let (mut a, mut ra) = connect(&rig.backend);
+        a.write_all(b"I\n").unwrap();
+        let line = read_line(&mut ra);
+        assert!(
+            line.starts_with("I TOM1A virtual rig"),
+            "client {k}: {line:?}"
+        );
+        drop(a);
+        drop(ra);
+    }
+}

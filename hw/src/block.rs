@@ -306,6 +306,8 @@ pub struct Tom1aBlock {
     /// Hello lines sent but not answered when the handshake succeeded: their late answers
     /// may still arrive, ahead of the first replies.
     unanswered_hellos: u32,
+    /// A sample's wait given up (timeout, stop): its reply may still come, ahead of the next.
+    reply_owed: bool,
     /// Reply lines that answered no command, and the last of them (for the message).
     out_of_sync: u64,
     last_stray: Vec<u8>,
@@ -356,6 +358,7 @@ impl Tom1aBlock {
             first: None,
             identity: None,
             unanswered_hellos: 0,
+            reply_owed: false,
             out_of_sync: 0,
             last_stray: Vec::new(),
             finished: false,
@@ -541,6 +544,8 @@ impl Tom1aBlock {
         for l in stale {
             if self.unanswered_hellos > 0 && !want.is_empty() && l.starts_with(want) {
                 self.unanswered_hellos -= 1;
+            } else if std::mem::take(&mut self.reply_owed) {
+                // The late answer to the command whose wait was given up: expected.
             } else {
                 self.out_of_sync += 1;
                 self.last_stray = l;
@@ -556,13 +561,21 @@ impl Tom1aBlock {
         tr.write_line(line)?;
         let deadline = Instant::now() + timeout;
         loop {
-            let reply = read_line_before(tr, deadline, kind).map_err(|e| match e {
-                HwError::Timeout { what, .. } => HwError::Timeout {
-                    what,
-                    after: timeout,
-                },
-                e => e,
-            })?;
+            let reply = match read_line_before(tr, deadline, kind) {
+                Ok(reply) => reply,
+                Err(HwError::Timeout { what, .. }) => {
+                    self.reply_owed = true;
+                    return Err(HwError::Timeout {
+                        what,
+                        after: timeout,
+                    });
+                }
+                Err(e @ HwError::Stopped { .. }) => {
+                    self.reply_owed = true;
+                    return Err(e);
+                }
+                Err(e) => return Err(e),
+            };
             let parsed = self.cfg.protocol.parse_reply(&reply);
             // A slow firmware answers every hello the handshake repeated: skip those answers.
             if parsed.is_err()

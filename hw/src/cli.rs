@@ -23,7 +23,7 @@ pub fn set_rig_backend(spec: &mut DiagramSpec, backend: &str) -> Result<usize> {
     Ok(n)
 }
 
-/// `blocksim rig serve`: block until SIGINT/SIGTERM (install the handler first with
+/// `blocksim rig serve`: block until a stop signal (install the handler first with
 /// [`crate::install_stop_signal_handler`]) or until the server ends by itself, then stop the
 /// server. Prints nothing; the caller prints `server.backend()` before calling this.
 pub fn serve_until_stopped(server: &mut RigServer) -> Result<()> {

@@ -534,9 +534,22 @@ pub fn serve_tcp(addr: &str, options: RigOptions) -> Result<RigServer> {
                 }
                 match listener.accept() {
                     Ok((stream, peer)) => {
-                        if active.is_some() {
-                            refuse_busy(stream);
-                            continue;
+                        if let Some(c) = active.take() {
+                            // A client that has just closed (a run that ended, the next one
+                            // started at once) is not "another client": give its connection
+                            // a moment to see the end of its stream.
+                            let grace = Instant::now() + Duration::from_millis(250);
+                            while !c.thread.is_finished() && Instant::now() < grace {
+                                std::thread::sleep(Duration::from_millis(5));
+                            }
+                            if !c.thread.is_finished() {
+                                active = Some(c);
+                                refuse_busy(stream);
+                                continue;
+                            }
+                            if let Err(e) = c.join() {
+                                break Err(e);
+                            }
                         }
                         match Connection::start(
                             stream, peer, max_line, idle, &core2, &clock, &stop2,
