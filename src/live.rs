@@ -224,9 +224,10 @@ pub fn rig_command(args: &RigArgs) -> Result<(), String> {
             }
             .map_err(|e| e.to_string())?;
             // The first line of stdout is the backend, for scripts and tests.
-            println!("{}", server.backend());
+            // Not println!: a closed stdout must not kill the server with a panic.
             use std::io::Write as _;
-            let _ = std::io::stdout().flush();
+            let mut stdout = std::io::stdout();
+            let _ = writeln!(stdout, "{}", server.backend()).and_then(|()| stdout.flush());
             blocksim_hw::cli::serve_until_stopped(&mut server).map_err(|e| e.to_string())
         }
     }

@@ -127,9 +127,12 @@ fn sigterm_stops_the_server_with_a_client_that_never_reads() {
         );
     };
     eprintln!("writes stopped after {sent} bytes: {stalled}");
+    let signalled = Instant::now();
     kill(rig.id(), "TERM");
     let status = rig.wait(Duration::from_secs(10));
     assert!(status.success(), "{status:?}");
+    // Printed, not asserted: it measures the machine.
+    eprintln!("rig serve ended {:?} after SIGTERM", signalled.elapsed());
 }
 
 #[test]

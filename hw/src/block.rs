@@ -290,7 +290,8 @@ enum Exchange {
 ///
 /// One request, one reply: before each command every line already received is taken as
 /// stray (it cannot answer a command not yet sent: a duplicate, a late answer, a debug print)
-/// and counted; the late answers to repeated hellos are expected and not counted. Each stray
+/// and counted; the late answers to repeated hellos, and to a command whose wait was given up,
+/// are expected and not counted. A stray error line (`E ...`) ends the run at once. Each stray
 /// line may have delayed one reading by a sample; more than `max_out_of_sync` in a run end it
 /// with an error, before the next command goes out (the safe state still does).
 pub struct Tom1aBlock {
@@ -544,6 +545,15 @@ impl Tom1aBlock {
         for l in stale {
             if self.unanswered_hellos > 0 && !want.is_empty() && l.starts_with(want) {
                 self.unanswered_hellos -= 1;
+            } else if let Some(msg) = self
+                .cfg
+                .protocol
+                .error_message(&l)
+                .filter(|_| kind == Exchange::Sample)
+            {
+                // An error the firmware reported by itself (over-temperature, a fault): as
+                // grave as one in answer to a command. No further command but the safe state.
+                return Err(HwError::Rig(msg));
             } else if std::mem::take(&mut self.reply_owed) {
                 // The late answer to the command whose wait was given up: expected.
             } else {

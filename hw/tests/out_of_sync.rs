@@ -20,9 +20,14 @@ use blocksim_hw::transport::Backend;
 use blocksim_hw::{Tom1aBlock, Tom1aConfig};
 use common::*;
 
-/// A rig that adds an extra reply line after its reply to every command `k` with
-/// `extra(k)`; returns its address and the lines it received.
+/// A rig that adds `R 99.00 2.0 0` after its reply to every command `k` with `extra(k)`;
+/// returns its address and the lines it received.
 fn doubling_rig(extra: fn(u64) -> bool) -> (String, JoinHandle<Vec<String>>) {
+    rig_adding("R 99.00 2.0 0", extra)
+}
+
+/// A rig that adds the line `added` after its reply to every command `k` with `extra(k)`.
+fn rig_adding(added: &'static str, extra: fn(u64) -> bool) -> (String, JoinHandle<Vec<String>>) {
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = listener.local_addr().unwrap();
     let rig = std::thread::spawn(move || {
@@ -41,7 +46,8 @@ fn doubling_rig(extra: fn(u64) -> bool) -> (String, JoinHandle<Vec<String>>) {
                 k += 1;
                 let mut reply = format!("R {k}.00 2.0 0\n");
                 if extra(k) {
-                    reply.push_str("R 99.00 2.0 0\n");
+                    reply.push_str(added);
+                    reply.push('\n');
                 }
                 out.write_all(reply.as_bytes()).unwrap();
             }
@@ -105,6 +111,33 @@ fn too_many_stray_lines_end_the_run_before_the_next_command() {
         [
             "I",
             "S 10.00 5.00 0.00",
+            "S 10.00 5.00 0.00",
+            "S 10.00 5.00 0.00",
+            "S 0.00 100.00 0.00"
+        ]
+    );
+}
+
+#[test]
+fn an_unsolicited_error_line_ends_the_run_before_the_next_command() {
+    // The firmware reports a fault by itself, after its reply to command 2.
+    let (backend, rig) = rig_adding("E over-temperature", |k| k == 2);
+    let mut b = block(&backend, 10);
+    for k in 1..=2u64 {
+        step(&mut b, (k - 1) as f64 * 0.02, [10.0, 5.0, 0.0]).unwrap();
+    }
+    let e = step(&mut b, 0.04, [10.0, 5.0, 0.0]).unwrap_err();
+    assert!(
+        e.ends_with("at t = 0.04 s: the rig reported an error: over-temperature"),
+        "{e}"
+    );
+    b.finish().unwrap();
+    drop(b);
+    let lines = rig.join().unwrap();
+    assert_eq!(
+        lines,
+        [
+            "I",
             "S 10.00 5.00 0.00",
             "S 10.00 5.00 0.00",
             "S 0.00 100.00 0.00"
