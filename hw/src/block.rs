@@ -480,6 +480,8 @@ impl Tom1aBlock {
                 sent += 1;
                 let resend = (Instant::now() + Duration::from_millis(500)).min(deadline);
                 loop {
+                    // Interruptible like a sample's wait: Ctrl-C must not sit out the
+                    // whole connect_timeout.
                     match read_line_before(tr, resend, Exchange::Sample) {
                         Ok(line) if line.starts_with(want) => {
                             self.identity = Some(
@@ -769,9 +771,10 @@ impl Block for Tom1aBlock {
             let core = s.core.lock().unwrap_or_else(|e| e.into_inner());
             self.sim_state_at_end = Some(core.model().physics_state());
         }
-        let result = match self.link.is_some() {
-            true => Some(self.exchange(&line, Exchange::SafeState)),
-            false => None,
+        let result = if self.link.is_some() {
+            Some(self.exchange(&line, Exchange::SafeState))
+        } else {
+            None
         };
         if self.clamped > 0 {
             let (lo, hi) = self.cfg.limits;

@@ -458,7 +458,8 @@ impl RigServer {
         RigHandle(self.core.clone())
     }
 
-    /// Ask the server to stop (it closes its connection within 50 ms) and wait for it.
+    /// Ask the server to stop and wait for it: within 50 ms, or the 200 ms write timeout of a
+    /// TCP client that does not read (its socket is shut down at once).
     pub fn stop(&mut self) -> Result<()> {
         self.stop.store(true, Ordering::SeqCst);
         self.join()
