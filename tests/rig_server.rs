@@ -152,3 +152,28 @@ fn a_client_right_after_the_last_one_is_not_busy() {
         drop(ra);
     }
 }
+
+#[test]
+fn a_bad_idle_timeout_is_a_clear_error() {
+    let dir = TempDir::new("idle-arg");
+    for bad in ["0", "-1", "soon"] {
+        let (status, stderr) = Proc::spawn(
+            &[
+                "rig",
+                "serve",
+                "--tcp",
+                "127.0.0.1:0",
+                &format!("--idle-timeout={bad}"),
+            ],
+            &dir.0,
+        )
+        .wait(Duration::from_secs(10));
+        assert!(!status.success());
+        assert!(
+            stderr.contains(&format!(
+                "error: --idle-timeout {bad}: expected a positive number of seconds (at most 1e6), e.g. 10"
+            )),
+            "{stderr}"
+        );
+    }
+}
