@@ -16,6 +16,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use crate::console;
 use crate::error::{HwError, Result};
 use crate::model::{ModelParams, Readings, Tom1aModel};
 use crate::protocol::{Protocol, SAFE_COMMAND};
@@ -524,14 +525,12 @@ pub fn serve_tcp(addr: &str, options: RigOptions) -> Result<RigServer> {
         .name("tom1a-rig-tcp".into())
         .spawn(move || -> Result<()> {
             let mut active: Option<Connection> = None;
-            let result = loop {
+            loop {
                 if stop2.load(Ordering::SeqCst) {
-                    break Ok(());
+                    break;
                 }
                 if let Some(c) = active.take_if(|c| c.thread.is_finished()) {
-                    if let Err(e) = c.join() {
-                        break Err(e);
-                    }
+                    c.end();
                 }
                 match listener.accept() {
                     Ok((stream, peer)) => {
@@ -548,15 +547,16 @@ pub fn serve_tcp(addr: &str, options: RigOptions) -> Result<RigServer> {
                                 refuse_busy(stream);
                                 continue;
                             }
-                            if let Err(e) = c.join() {
-                                break Err(e);
-                            }
+                            c.end();
                         }
                         match Connection::start(
                             stream, peer, max_line, idle, &core2, &clock, &stop2,
                         ) {
                             Ok(c) => active = Some(c),
-                            Err(e) => break Err(e),
+                            // That client is not served; the next one may be.
+                            Err(e) => {
+                                console::line(&format!("warning: rig serve: {e}"));
+                            }
                         }
                     }
                     Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
@@ -565,15 +565,20 @@ pub fn serve_tcp(addr: &str, options: RigOptions) -> Result<RigServer> {
                         }
                         std::thread::sleep(Duration::from_millis(10));
                     }
-                    Err(e) => break Err(HwError::io("accepting a connection", e)),
+                    // A client that gave up before we took it, a signal, or no file
+                    // descriptor left for now (EMFILE): not the end of the server.
+                    Err(e) => {
+                        console::line(&format!("warning: rig serve: accepting a connection: {e}"));
+                        std::thread::sleep(Duration::from_millis(100));
+                    }
                 }
-            };
+            }
             if let Some(c) = active {
                 // Unblocks a write to a client that does not read at once.
                 let _ = c.socket.shutdown(std::net::Shutdown::Both);
-                c.join()?;
+                c.end();
             }
-            result
+            Ok(())
         })
         .map_err(|e| HwError::io("starting the rig thread", e))?;
     Ok(RigServer {
@@ -624,11 +629,17 @@ impl Connection {
         Ok(Connection { socket, thread })
     }
 
-    fn join(self) -> Result<()> {
-        match self.thread.join() {
-            Ok(end) => end.map(|_| ()),
-            Err(_) => Err(HwError::Config("a rig connection thread panicked".into())),
-        }
+    /// Wait for the connection's thread. What went wrong with one client is reported, not
+    /// the end of the server: the next client is served.
+    fn end(self) {
+        let problem = match self.thread.join() {
+            Ok(Ok(_)) => return,
+            Ok(Err(e)) => e.to_string(),
+            Err(_) => "its thread panicked".to_string(),
+        };
+        console::line(&format!(
+            "warning: rig serve: a client's connection ended: {problem}"
+        ));
     }
 }
 

@@ -30,7 +30,8 @@ pub trait Transport: Send {
 
     /// Take every line already received and not yet read, without waiting: before a
     /// command, these are stale or unsolicited (they cannot answer a command not yet sent).
-    /// An unfinished line counts too, and its rest is dropped when it arrives.
+    /// An unfinished line counts too, and its rest is dropped when it arrives. A peer that
+    /// has already gone is [`HwError::Closed`].
     fn take_stale_lines(&mut self) -> Result<Vec<Vec<u8>>> {
         Ok(Vec::new())
     }
@@ -53,6 +54,21 @@ pub trait ByteStream: Send {
     fn read_ready(&mut self, _buf: &mut [u8]) -> io::Result<Option<usize>> {
         Ok(None)
     }
+}
+
+/// How long a write to a serial port may wait for room in the output buffer.
+const SERIAL_WRITE_TIMEOUT: Duration = Duration::from_millis(500);
+
+/// Has the other end of `fd` hung up (a tty whose pty master or USB device is gone)?
+fn hung_up(fd: std::os::fd::RawFd) -> bool {
+    let mut fds = libc::pollfd {
+        fd,
+        events: libc::POLLOUT,
+        revents: 0,
+    };
+    // SAFETY: one valid pollfd; timeout 0 does not block.
+    let rc = unsafe { libc::poll(&mut fds, 1, 0) };
+    rc > 0 && fds.revents & (libc::POLLHUP | libc::POLLERR) != 0
 }
 
 /// Is `fd` readable (data or end of stream) right now?
@@ -165,10 +181,17 @@ impl<S: ByteStream> Transport for LineTransport<S> {
         // Bounded: a peer that floods faster than we read must not keep us here.
         for _ in 0..64 {
             match self.stream.read_ready(&mut chunk) {
-                Ok(Some(0)) | Ok(None) => break,
-                Ok(Some(n)) => self.lines.push(&chunk[..n]),
+                Ok(None) => break,
+                Ok(Some(n)) if n > 0 => self.lines.push(&chunk[..n]),
+                // Gone before the command: say so, rather than let the write fail in
+                // whatever way the device reports it (a hung-up tty's "flush failed").
+                Ok(Some(_)) => {
+                    return Err(HwError::Closed(format!("{}: end of stream", self.name)))
+                }
                 Err(e) if is_timeout(&e) || e.kind() == io::ErrorKind::Interrupted => break,
-                Err(e) if is_closed(&e) => break,
+                Err(e) if is_closed(&e) => {
+                    return Err(HwError::Closed(format!("{}: {e}", self.name)))
+                }
                 Err(e) => return Err(HwError::io(format!("reading from {}", self.name), e)),
             }
         }
@@ -240,8 +263,21 @@ impl ByteStream for SerialStream {
         self.port.read(buf)
     }
     fn write_all_flush(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.port.write_all(bytes)?;
-        self.port.flush()
+        use serialport::SerialPort;
+        use std::os::fd::AsRawFd;
+        // The port's timeout is also its write timeout: reads leave it at a few ms.
+        self.port
+            .set_timeout(SERIAL_WRITE_TIMEOUT)
+            .map_err(io::Error::other)?;
+        match self.port.write_all(bytes).and_then(|()| self.port.flush()) {
+            // A hung-up line fails the drain as "flush failed", whatever the cause: say
+            // that the other end is gone when it is.
+            Err(e) if !is_closed(&e) && hung_up(self.port.as_raw_fd()) => Err(io::Error::new(
+                io::ErrorKind::BrokenPipe,
+                format!("the other end hung up ({e})"),
+            )),
+            r => r,
+        }
     }
     fn clear_input(&mut self) {
         use serialport::SerialPort;
