@@ -307,8 +307,9 @@ fn ctrl_c_during_a_real_time_sleep_is_honoured_at_once() {
         &["run", "slow.yaml", "--realtime", "--out", "slow.csv"],
         &dir.0,
     );
-    // Into the first step's sleep (the run starts within milliseconds).
-    std::thread::sleep(Duration::from_millis(1500));
+    // Into the first paced step's sleep (the run is there within milliseconds; 3 s leave a
+    // loaded machine time to start the process and install the handler).
+    std::thread::sleep(Duration::from_secs(3));
     kill(run.id(), "INT");
     // The old code slept out the 20 s step before looking at the stop request.
     let (status, stderr) = run.wait(Duration::from_secs(10));
