@@ -112,9 +112,20 @@ impl RigEdit {
     pub fn warn_if_unused(&self) {
         if let Some(backend) = &self.backend {
             if self.changed.get() == 0 {
-                eprintln!("warning: --rig {backend}: the diagram has no `tom1a` block; nothing talks to a rig");
+                blocksim_hw::console::line(&format!(
+                    "warning: --rig {backend}: the diagram has no `tom1a` block; nothing talks to a rig"
+                ));
             }
         }
+    }
+}
+
+fn parse_idle_timeout(s: &str) -> Result<std::time::Duration, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1e6 => Ok(std::time::Duration::from_secs_f64(v)),
+        _ => Err(format!(
+            "--idle-timeout {s}: expected a positive number of seconds (at most 1e6), e.g. 10"
+        )),
     }
 }
 
@@ -134,9 +145,10 @@ fn parse_overrun(s: &str) -> Result<OverrunPolicy, String> {
     ))
 }
 
-/// The run's callbacks: Ctrl-C and SIGTERM end the run cleanly (every block's `finish` runs, so
-/// the rig gets its safe state, and no result file is left half-written); a paced run waits for
-/// the wall clock at every sample hit, or at every step when the diagram has no sample time.
+/// The run's callbacks: Ctrl-C, SIGTERM, SIGHUP and SIGQUIT end the run cleanly (every block's
+/// `finish` runs, so the rig gets its safe state, and no result file is left half-written); a
+/// paced run waits for the wall clock at every sample hit, or at every step when the diagram has
+/// no sample time (the pacer's sleep itself gives way to a stop signal within a few ms).
 pub struct LiveHook {
     pub pacer: Option<Pacer>,
     pub pace_each_step: bool,
@@ -149,9 +161,10 @@ pub struct LiveHook {
 impl LiveHook {
     fn stop_check() -> Result<(), BlockError> {
         if blocksim_hw::stop_requested() {
-            Err(BlockError(
-                "stopped by SIGINT/SIGTERM; the hardware blocks were sent their safe state".into(),
-            ))
+            Err(BlockError(format!(
+                "stopped by {}; the hardware blocks were sent their safe state",
+                blocksim_hw::signals::stop_cause()
+            )))
         } else {
             Ok(())
         }
@@ -202,7 +215,8 @@ pub struct RigArgs {
 pub enum RigCommand {
     /// Run the virtual TOM1A rig as its own process, speaking the protocol of hw/PROTOCOL.md.
     /// Prints the backend to give `--rig` (e.g. `tcp:127.0.0.1:5555` or `serial:/dev/pts/3`),
-    /// then serves until SIGINT/SIGTERM.
+    /// then serves until SIGINT, SIGTERM, SIGHUP or SIGQUIT. One client at a time: another one
+    /// is answered `E busy ...` and closed; a client silent for --idle-timeout is dropped.
     Serve {
         /// Listen on this TCP address (default 127.0.0.1:5555).
         #[arg(long, value_name = "ADDR", conflicts_with = "pty")]
@@ -216,6 +230,10 @@ pub enum RigCommand {
         /// Fan level of the safe state, %.
         #[arg(long = "safe-fan", default_value = "100")]
         safe_fan: f64,
+        /// Drop a TCP client that sends nothing for this many seconds (wall time), so that it
+        /// cannot lock other clients out; the rig's watchdog has made it safe long before.
+        #[arg(long = "idle-timeout", value_name = "SECONDS", default_value = "10")]
+        idle_timeout: String,
     },
 }
 
@@ -226,8 +244,10 @@ pub fn rig_command(args: &RigArgs) -> Result<(), String> {
             pty,
             speed,
             safe_fan,
+            idle_timeout,
         } => {
             let speed = blocksim_hw::cli::parse_speed(speed).map_err(|e| e.to_string())?;
+            let idle_timeout = parse_idle_timeout(idle_timeout)?;
             if !(0.0..=100.0).contains(safe_fan) {
                 return Err(format!("--safe-fan {safe_fan}: must lie in [0, 100] %"));
             }
@@ -235,6 +255,7 @@ pub fn rig_command(args: &RigArgs) -> Result<(), String> {
             let options = blocksim_hw::RigOptions {
                 speed,
                 safe_fan: *safe_fan,
+                idle_timeout,
                 ..Default::default()
             };
             let mut server = if *pty {
@@ -244,9 +265,10 @@ pub fn rig_command(args: &RigArgs) -> Result<(), String> {
             }
             .map_err(|e| e.to_string())?;
             // The first line of stdout is the backend, for scripts and tests.
-            println!("{}", server.backend());
+            // Not println!: a closed stdout must not kill the server with a panic.
             use std::io::Write as _;
-            let _ = std::io::stdout().flush();
+            let mut stdout = std::io::stdout();
+            let _ = writeln!(stdout, "{}", server.backend()).and_then(|()| stdout.flush());
             blocksim_hw::cli::serve_until_stopped(&mut server).map_err(|e| e.to_string())
         }
     }

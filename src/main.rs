@@ -155,8 +155,13 @@ fn main() -> ExitCode {
         // The reader of our stdout went away (`| head`): not a failure (src/stdout.rs).
         Err(_) if stdout::closed() => ExitCode::SUCCESS,
         Err(message) => {
-            eprintln!("error: {message}");
-            ExitCode::FAILURE
+            // Not eprintln!: a closed stderr must not turn a clean stop into a panic.
+            blocksim_hw::console::line(&format!("error: {message}"));
+            // A run stopped by a signal ends as a shell expects: 128 + the signal's number.
+            match blocksim_hw::stop_exit_code() {
+                Some(code) => ExitCode::from(code),
+                None => ExitCode::FAILURE,
+            }
         }
     }
 }
@@ -170,7 +175,8 @@ fn load(file: &Path, set: &[String]) -> Result<Model, String> {
 }
 
 fn run(args: RunArgs) -> Result<(), String> {
-    // Ctrl-C and SIGTERM end the run through the engine (safe state, no torn output file).
+    // Ctrl-C, SIGTERM, SIGHUP and SIGQUIT end the run through the engine (safe state, no
+    // torn output file); SIGPIPE is ignored.
     blocksim_hw::install_stop_signal_handler().map_err(|e| e.to_string())?;
     let rig = args.live.rig_edit()?;
     let load = |sets: &[String]| {
@@ -225,7 +231,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             Some(&mut hook),
         );
         if let Some(report) = hook.report() {
-            eprintln!("{report}");
+            blocksim_hw::console::line(&report);
         }
         rig.warn_if_unused();
         if args.stats {
@@ -241,10 +247,10 @@ fn run(args: RunArgs) -> Result<(), String> {
     rig.warn_if_unused();
     let options = run_options(&model, &args)?;
     if model.record.is_empty() {
-        eprintln!(
+        blocksim_hw::console::line(&format!(
             "warning: {}: nothing to record (add a `record:` list)",
             args.file.display()
-        );
+        ));
     }
     let mut hook = live::LiveHook {
         pacer: args.live.pacer()?,
@@ -266,7 +272,7 @@ fn run(args: RunArgs) -> Result<(), String> {
     };
     let run_time = run_started.elapsed();
     if let Some(report) = hook.report() {
-        eprintln!("{report}");
+        blocksim_hw::console::line(&report);
     }
     let stats = stats?;
     if args.stats {
@@ -284,12 +290,13 @@ fn print_stats(
     stats: &sim::RunStats,
 ) {
     let prefix = label.map(|l| format!("{l}: ")).unwrap_or_default();
-    eprintln!(
+    // Not eprintln!: a closed stderr must not turn a finished run into a panic.
+    blocksim_hw::console::line(&format!(
         "{prefix}compile {:.3} ms, simulate {:.3} ms",
         compile.as_secs_f64() * 1e3,
         simulate.as_secs_f64() * 1e3
-    );
-    eprintln!(
+    ));
+    blocksim_hw::console::line(&format!(
         "{prefix}{} accepted steps, {} rejected, {} events, {} breakpoints, {} rhs evaluations, {} output evaluations, {} rows, at most {} landings queued, at most {} history segments",
         stats.accepted_steps,
         stats.rejected_steps,
@@ -300,7 +307,7 @@ fn print_stats(
         stats.rows,
         stats.max_pending_breakpoints,
         stats.max_history_segments
-    );
+    ));
 }
 
 /// The run options: the file's, overridden by the command line.

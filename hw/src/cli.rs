@@ -62,7 +62,7 @@ pub fn run_logs(spec: &DiagramSpec) -> Vec<std::path::PathBuf> {
         .collect()
 }
 
-/// `blocksim rig serve`: block until SIGINT/SIGTERM (install the handler first with
+/// `blocksim rig serve`: block until a stop signal (install the handler first with
 /// [`crate::install_stop_signal_handler`]) or until the server ends by itself, then stop the
 /// server. Prints nothing; the caller prints `server.backend()` before calling this.
 pub fn serve_until_stopped(server: &mut RigServer) -> Result<()> {

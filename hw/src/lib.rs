@@ -13,14 +13,18 @@
 //! * [`realtime`]: the pacer that holds a run to the wall clock;
 //! * [`runlog`]: the run log (never over a foreign file, locked while live, no torn line);
 //! * [`cli`]: what the command line calls (`--rig`, `rig serve`);
-//! * [`signals`]: SIGINT/SIGTERM as a polled stop request, so a stopped run still ends with
-//!   the rig in its safe state; [`exit_cleanup`]: the temporary files a signal handler removes
-//!   before it exits the process at once.
+//! * [`signals`]: SIGINT, SIGTERM, SIGHUP and SIGQUIT as a polled stop request, so a stopped
+//!   run still ends with the rig in its safe state;
+//! * [`console`]: messages on stderr that cannot panic (a closed stderr must not stop the
+//!   safe state);
+//! * [`exit_cleanup`]: the temporary files a signal handler removes before it exits the
+//!   process at once.
 
 #![warn(missing_docs)]
 
 pub mod block;
 pub mod cli;
+pub mod console;
 pub mod error;
 pub mod exit_cleanup;
 pub mod model;
@@ -37,5 +41,5 @@ pub use block::{register, Tom1aBlock, Tom1aConfig, Tom1aModelBlock};
 pub use error::HwError;
 pub use realtime::{OverrunPolicy, Pacer, PacerReport};
 pub use rig::{serve_pty, serve_tcp, RigOptions, RigServer};
-pub use signals::{install_stop_signal_handler, stop_requested};
+pub use signals::{install_stop_signal_handler, stop_exit_code, stop_requested};
 pub use transport::Backend;
