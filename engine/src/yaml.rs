@@ -168,6 +168,11 @@ fn key_of(line: &str) -> Option<&str> {
 
 /// Column of `key:` inside a flow map on this line (after byte offset `from`).
 fn inline_key(line: &str, key: &str, from: usize) -> Option<usize> {
+    // An empty key matches everywhere and would never advance the search (a 46-byte file with
+    // `"": 1` in a flow map hung every command); it has no line of its own to find.
+    if key.is_empty() {
+        return None;
+    }
     let hay = line.get(from..)?;
     let brace = hay.find('{')?;
     let inner = &hay[brace..];
@@ -200,6 +205,19 @@ mod tests {
         assert_eq!(map.field("blocks", "sat", "lower"), Some(10));
         assert_eq!(map.field("blocks", "w", "time"), Some(6));
         assert_eq!(map.entry("blocks", "nope"), None);
+    }
+
+    #[test]
+    fn empty_keys_are_found_without_hanging() {
+        // `"": 1` in a flow map never advanced the search in `inline_key`: every command hung.
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let map = SourceMap::new("blocks:\n  w: {type: step, \"\": 1}\nparams: {\"\": 1}\n");
+            let _ = tx.send((map.field("blocks", "w", ""), map.entry("params", "")));
+        });
+        let found = rx.recv_timeout(std::time::Duration::from_secs(60));
+        // No line of its own: the block's line, and none for the parameter.
+        assert_eq!(found, Ok((Some(2), None)));
     }
 
     #[test]
