@@ -97,6 +97,9 @@ struct RunArgs {
     /// Fail when the solver has taken this many steps (a budget that bounds any run).
     #[arg(long = "max-steps")]
     max_steps: Option<u64>,
+    /// Fail when the run would record more rows than this (default 10^6).
+    #[arg(long = "max-rows")]
+    max_rows: Option<u64>,
     /// Print run statistics (steps, evaluations, wall time of compile and simulate) to stderr.
     #[arg(long)]
     stats: bool,
@@ -142,7 +145,8 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
-            eprintln!("error: {message}");
+            // Messages quote user text: never raw control characters or whole files.
+            eprintln!("error: {}", blocksim_engine::error::printable(&message));
             ExitCode::FAILURE
         }
     }
@@ -160,7 +164,15 @@ fn run(args: RunArgs) -> Result<(), String> {
     let load = |sets: &[String]| {
         let overrides = parse_sets(sets)?;
         blocksim_engine::compile::compile_file_with(&args.file, &overrides, &registry(), &|spec| {
-            rig.apply(spec)
+            rig.apply(spec);
+            // The budgets as if the file said so: the checks at compile time see them.
+            use blocksim_engine::spec::Value;
+            if let Some(n) = args.max_steps {
+                spec.simulation.max_steps = Some(Value::Number(n.max(1) as f64));
+            }
+            if let Some(n) = args.max_rows {
+                spec.simulation.max_rows = Some(Value::Number(n.max(1) as f64));
+            }
         })
         .map_err(|e| e.to_string())
     };
@@ -285,8 +297,11 @@ fn run_options(
     if let Some(v) = args.output_step {
         options.output_step = Some(v);
     }
+    if let Some(v) = args.max_rows {
+        options.max_rows = v.max(1);
+    }
     if let Some(v) = args.max_steps {
-        options.max_steps = Some(v.max(1));
+        options.max_steps = v.max(1);
     }
     options
         .validate()

@@ -508,3 +508,432 @@ fn interrupted_run_leaves_previous_or_complete_output() {
         eprintln!("note: SIGINT left temporary files: {leftovers:?}");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Hostile files of issue #13 (items 11 to 16). Each runs the CLI as a child process with a
+// generous timeout, so that a hang or a stack overflow (an abort) fails the test instead of
+// blocking or killing the suite.
+
+/// What a `blocksim` child process did.
+struct Outcome {
+    /// None: killed by a signal (a stack overflow aborts with SIGABRT).
+    code: Option<i32>,
+    stderr: String,
+    stdout: String,
+}
+
+/// Write `files` (name, text) into a fresh directory and run `blocksim ARGS` there (the first
+/// file is the diagram, passed after `command`), killing it after `timeout`.
+fn run_blocksim(
+    tag: &str,
+    files: &[(&str, String)],
+    command: &str,
+    extra: &[&str],
+    timeout: Duration,
+) -> Outcome {
+    let dir = std::env::temp_dir().join(format!("blocksim-hostile13-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_blocksim"))
+        .arg(command)
+        .arg(files[0].0)
+        .args(extra)
+        .current_dir(&dir)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Drain the pipes while waiting, so a chatty child cannot block on a full pipe.
+    let mut out = child.stdout.take().unwrap();
+    let mut err = child.stderr.take().unwrap();
+    let out_reader = std::thread::spawn(move || {
+        let mut s = Vec::new();
+        let _ = std::io::Read::read_to_end(&mut out, &mut s);
+        s
+    });
+    let err_reader = std::thread::spawn(move || {
+        let mut s = Vec::new();
+        let _ = std::io::Read::read_to_end(&mut err, &mut s);
+        s
+    });
+    let deadline = std::time::Instant::now() + timeout;
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            let _ = std::fs::remove_dir_all(&dir);
+            panic!("`blocksim {command}` on {tag} gave no answer within {timeout:?} (a hang)");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let stdout = String::from_utf8_lossy(&out_reader.join().unwrap()).into_owned();
+    let stderr = String::from_utf8_lossy(&err_reader.join().unwrap()).into_owned();
+    let _ = std::fs::remove_dir_all(&dir);
+    Outcome {
+        code: status.code(),
+        stderr,
+        stdout,
+    }
+}
+
+/// The child failed cleanly (exit 1, not a signal, not a panic) with a message containing
+/// every fragment.
+fn assert_clean_error(outcome: &Outcome, fragments: &[&str]) {
+    assert_eq!(
+        outcome.code,
+        Some(1),
+        "expected exit 1 with an error, got {:?}; stderr: {}",
+        outcome.code,
+        outcome.stderr
+    );
+    assert!(
+        outcome.stderr.starts_with("error: ") && !outcome.stderr.contains("panicked"),
+        "{}",
+        outcome.stderr
+    );
+    for fragment in fragments {
+        assert!(
+            outcome.stderr.contains(fragment),
+            "stderr lacks {fragment:?}: {}",
+            outcome.stderr
+        );
+    }
+}
+
+const GENEROUS: Duration = Duration::from_secs(120);
+
+/// Item 11: `"": 1` in a flow map hung every command (the source map's search for an empty
+/// key never advanced).
+#[test]
+fn an_empty_key_is_an_error_not_a_hang() {
+    let block = run_blocksim(
+        "empty-field",
+        &[("d.yaml", "blocks:\n  w: {type: step, \"\": 1}".into())],
+        "check",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(
+        &block,
+        &["d.yaml:2: block `w`: unknown field `` for a `step` block"],
+    );
+    let param = run_blocksim(
+        "empty-param",
+        &[("d.yaml", "params: {\"\": 1}\nblocks: {}\n".into())],
+        "run",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(&param, &["d.yaml:1: parameter ``: is not a valid name"]);
+}
+
+/// A constant of 1 through a chain of `n` unit gains, recorded at its end.
+fn gain_chain(n: usize, simulation: &str) -> String {
+    let mut text =
+        format!("simulation: {simulation}\nblocks:\n  c: {{type: constant, value: 1}}\n");
+    let mut prev = "c".to_string();
+    for i in 0..n {
+        text.push_str(&format!("  g{i}: {{type: gain, gain: 1, in: [{prev}]}}\n"));
+        prev = format!("g{i}");
+    }
+    text.push_str(&format!("record: [{prev}]\n"));
+    text
+}
+
+/// Item 12: a chain of 90 000 blocks overflowed the stack in the recursive Tarjan (exit 134).
+/// Now it compiles and runs: every recorded value is the constant 1 (1 through unit gains).
+#[test]
+fn a_chain_of_90000_blocks_runs() {
+    let outcome = run_blocksim(
+        "chain",
+        &[(
+            "chain.yaml",
+            gain_chain(90_000, "{stop: 2, output_step: 1}"),
+        )],
+        "run",
+        &[],
+        GENEROUS,
+    );
+    assert_eq!(outcome.code, Some(0), "{}", outcome.stderr);
+    // (Times are the steps' ends within 1e-9 of the grid, so only the values are exact.)
+    let rows: Vec<&str> = outcome.stdout.lines().collect();
+    assert_eq!(rows[0], "t,g89999");
+    let values: Vec<&str> = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(values, ["1.0", "1.0", "1.0"], "{}", outcome.stdout);
+}
+
+/// Item 12: a flat expression of 10^5 terms is a left-deep tree of 10^5 levels; walking it
+/// overflowed the stack. Now the parser refuses trees taller than 500 levels, at the operator
+/// that would make it 501 (in `1/(s+s+...)` the 500th `+` is at column 3 + 2 * 500).
+#[test]
+fn a_flat_expression_of_100000_terms_is_refused() {
+    let sum = vec!["1"; 100_000].join("+");
+    let outcome = run_blocksim(
+        "flat-expr",
+        &[("e.yaml", format!("params:\n  K: \"{sum}\"\nblocks: {{}}\n"))],
+        "check",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(
+        &outcome,
+        &["e.yaml:2: parameter `K`: expression too long: more than 500 operations in one chain"],
+    );
+    // The same in a transfer function (evaluated over polynomials in s).
+    let tf = format!("1/({}+1)", vec!["s"; 100_000].join("+"));
+    let outcome = run_blocksim(
+        "flat-tf",
+        &[(
+            "t.yaml",
+            format!("blocks:\n  c: {{type: constant, value: 1}}\n  t: {{type: transfer_fcn, tf: \"{tf}\", in: [c]}}\n"),
+        )],
+        "check",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(
+        &outcome,
+        &[
+            "t.yaml:3: block `t`, parameter `tf`: expression too long",
+            "at column 1003",
+        ],
+    );
+    // A message quotes the part of the expression around the fault, not 200 KB of it.
+    assert!(
+        outcome.stderr.len() < 1000,
+        "{} bytes",
+        outcome.stderr.len()
+    );
+}
+
+/// Item 13: 500 KB of `[[[...]]]` took minutes in the YAML scanner (quadratic in the
+/// nesting) before any check. Now a linear pre-pass refuses it where it passes 64 levels:
+/// line 1, column 9 + 64 (after `blocks: `).
+#[test]
+fn deeply_nested_yaml_is_refused_where_it_gets_too_deep() {
+    let depth = 250_000;
+    let text = format!("blocks: {}{}\n", "[".repeat(depth), "]".repeat(depth));
+    let outcome = run_blocksim("nested", &[("n.yaml", text)], "check", &[], GENEROUS);
+    assert_clean_error(
+        &outcome,
+        &["n.yaml:1:73: lists and maps nested more than 64 levels deep"],
+    );
+}
+
+/// Item 13: one block feeding 10^5 others took 26 s to compile (each wire checked against the
+/// ones already there). It compiles and runs, every consumer getting the constant (2 * 3 for
+/// the recorded last one). The time is measured in BENCHMARKS.md, not asserted.
+#[test]
+fn one_block_feeding_100000_others_runs() {
+    let n = 100_000;
+    let mut text = String::from(
+        "simulation: {stop: 1, output_step: 1, max_blocks: 200000}\nblocks:\n  c: {type: constant, value: 3}\n",
+    );
+    for i in 0..n {
+        text.push_str(&format!("  g{i}: {{type: gain, gain: 2, in: [c]}}\n"));
+    }
+    text.push_str(&format!("record: [g{}]\n", n - 1));
+    let outcome = run_blocksim("fanout", &[("f.yaml", text)], "run", &[], GENEROUS);
+    assert_eq!(outcome.code, Some(0), "{}", outcome.stderr);
+    assert_eq!(
+        outcome.stdout.lines().collect::<Vec<_>>(),
+        ["t,g99999", "0.0,6.0", "1.0,6.0"]
+    );
+}
+
+/// Eight files under 1 KB, each including the next ten times: 10^7 blocks once flattened.
+fn subsystem_bomb() -> Vec<(&'static str, String)> {
+    const NAMES: [&str; 8] = [
+        "f0.yaml", "f1.yaml", "f2.yaml", "f3.yaml", "f4.yaml", "f5.yaml", "f6.yaml", "f7.yaml",
+    ];
+    let mut files = vec![(
+        "top.yaml",
+        "blocks:\n  c: {type: constant, value: 1}\n  s: {type: subsystem, file: f0.yaml, in: [c]}\nrecord: [s]\n"
+            .to_string(),
+    )];
+    for (k, name) in NAMES.iter().enumerate() {
+        let mut text = String::from("blocks:\n  u: {type: inport}\n");
+        if k + 1 < NAMES.len() {
+            for i in 0..10 {
+                text.push_str(&format!(
+                    "  s{i}: {{type: subsystem, file: {}, in: [u]}}\n",
+                    NAMES[k + 1]
+                ));
+            }
+            text.push_str("  y: {type: outport, in: [s0]}\n");
+        } else {
+            text.push_str("  y: {type: outport, in: [u]}\n");
+        }
+        assert!(text.len() < 1024);
+        files.push((name, text));
+    }
+    files
+}
+
+/// Item 14: the subsystem bomb reached 10^6 blocks and 4.4 GB in 90 s. Loading now counts the
+/// flattened blocks and stops at the 100 001st (the default `max_blocks`), naming the chain of
+/// files it was reached through.
+#[test]
+fn a_subsystem_bomb_stops_at_the_block_limit() {
+    let outcome = run_blocksim("bomb", &subsystem_bomb(), "check", &[], GENEROUS);
+    assert_clean_error(
+        &outcome,
+        &[
+            "the diagram has more than 100000 blocks with its subsystems flattened (reached through top.yaml -> f0.yaml -> f1.yaml -> f2.yaml -> f3.yaml -> f4.yaml -> f5.yaml -> f6.yaml -> f7.yaml)",
+            "raise `max_blocks`",
+        ],
+    );
+    // The limit is the user's: raised in the top file, the same bomb stops later, and a low
+    // one stops a diagram of three blocks.
+    let mut files = subsystem_bomb();
+    files[0].1 = format!("simulation: {{max_blocks: 150000}}\n{}", files[0].1);
+    let outcome = run_blocksim("bomb-raised", &files, "check", &[], GENEROUS);
+    assert_clean_error(&outcome, &["more than 150000 blocks"]);
+    let outcome = run_blocksim(
+        "small-limit",
+        &[("s.yaml", "simulation: {max_blocks: 2}\nblocks:\n  a: {type: constant, value: 1}\n  b: {type: constant, value: 1}\n  c: {type: constant, value: 1}\n".into())],
+        "check",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(
+        &outcome,
+        &["s.yaml:5: block `c`: the diagram has more than 2 blocks"],
+    );
+}
+
+/// Item 15: a 1e-9 s delay was accepted and the run wrote gigabytes. Every step is at most
+/// the delay, so over [0, 10] the run needs at least 10 / 1e-9 = 10^10 steps, more than the
+/// default budget of 10^7: an error before the run, at the delay block, naming the option.
+#[test]
+fn a_tiny_delay_is_refused_before_the_run() {
+    let text = "blocks:\n  w: {type: sine}\n  d: {type: transport_delay, delay: 1e-9, in: [w]}\nrecord: [d]\n";
+    let outcome = run_blocksim(
+        "tiny-delay",
+        &[("d.yaml", text.into())],
+        "run",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(
+        &outcome,
+        &[
+            "d.yaml:3: block `d`, parameter `delay`: the delay 1e-9 limits every step, so [0, 10] takes at least 10000000000 steps, more than the step budget max_steps = 10000000",
+            "raise `max_steps`",
+        ],
+    );
+    assert!(
+        outcome.stdout.is_empty(),
+        "rows were written: {}",
+        outcome.stdout.len()
+    );
+}
+
+/// Item 15: an `output_step` grid past the row budget (10^3 / 1e-7 + 1 rows) is an error
+/// before the run; a budget the user sets is honoured both ways, in the file and from the
+/// command line (11 rows on the grid of 0.1 over [0, 1]).
+#[test]
+fn the_row_budget_is_checked_before_the_run_and_can_be_raised() {
+    let grid =
+        "simulation: {stop: 1e3, output_step: 1e-7}\nblocks:\n  w: {type: sine}\nrecord: [w]\n";
+    let outcome = run_blocksim("grid", &[("g.yaml", grid.into())], "run", &[], GENEROUS);
+    assert_clean_error(
+        &outcome,
+        &["g.yaml:1: simulation option `output_step`: 0.0000001 gives 10000000001 rows over [0, 1000], more than the row budget max_rows = 1000000"],
+    );
+    let small = "simulation: {stop: 1, output_step: 0.1, max_rows: 10}\nblocks:\n  w: {type: constant, value: 2}\nrecord: [w]\n";
+    let outcome = run_blocksim(
+        "small-budget",
+        &[("s.yaml", small.into())],
+        "run",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(
+        &outcome,
+        &["gives 11 rows over [0, 1], more than the row budget max_rows = 10"],
+    );
+    let outcome = run_blocksim(
+        "raised",
+        &[("s.yaml", small.into())],
+        "run",
+        &["--max-rows", "11"],
+        GENEROUS,
+    );
+    assert_eq!(outcome.code, Some(0), "{}", outcome.stderr);
+    assert_eq!(outcome.stdout.lines().count(), 12, "{}", outcome.stdout);
+    // Without a grid a row per accepted step: a floor of two steps (max_step 50 over 100 s)
+    // passes the check before the run, and the budget is spent during it (the integral of a
+    // sine at rtol 1e-10 takes hundreds of steps).
+    let every_step = "simulation: {stop: 100, max_rows: 5, max_step: 50, rtol: 1e-10}\nblocks:\n  w: {type: sine}\n  i: {type: integrator, in: [w]}\nrecord: [i]\n";
+    let outcome = run_blocksim(
+        "every-step",
+        &[("e.yaml", every_step.into())],
+        "run",
+        &["--out", "e.csv"],
+        GENEROUS,
+    );
+    assert_clean_error(&outcome, &["the row budget max_rows = 5 is spent"]);
+    // And before the run when even the fewest steps would write too many rows.
+    let outcome = run_blocksim(
+        "every-step-floor",
+        &[("e.yaml", every_step.replace("max_step: 50", "max_step: 10"))],
+        "run",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(&outcome, &["e.yaml:1: simulation option `max_step`: max_step = 10 limits every step, so recording every step over [0, 100] writes at least 11 rows, more than the row budget max_rows = 5"]);
+}
+
+/// Item 16: messages quote user text cut and escaped: an ANSI escape in a type name comes out
+/// as `\u{1b}`, and a file that is one long scalar (as `/etc/passwd` is to YAML) is not
+/// printed whole.
+#[test]
+fn messages_escape_control_characters_and_cut_long_quotes() {
+    let outcome = run_blocksim(
+        "ansi",
+        &[(
+            "a.yaml",
+            "blocks:\n  w: {type: \"\\e[31mred\\e[0m\"}\n".into(),
+        )],
+        "check",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(
+        &outcome,
+        &["a.yaml:2: block `w`: unknown block type `\\u{1b}[31mred\\u{1b}[0m`"],
+    );
+    assert!(!outcome.stderr.contains('\u{1b}'));
+    let line = "root;x;0;0;root;/root;/bin/bash\n";
+    let outcome = run_blocksim(
+        "scalar",
+        &[("p.yaml", line.repeat(2000))],
+        "check",
+        &[],
+        GENEROUS,
+    );
+    assert_clean_error(
+        &outcome,
+        &[
+            "p.yaml:1:1: invalid type: string \"root;x;0;0;root",
+            "expected struct DiagramSpec",
+        ],
+    );
+    assert!(
+        outcome.stderr.len() < 400,
+        "{} bytes: {}",
+        outcome.stderr.len(),
+        outcome.stderr
+    );
+}

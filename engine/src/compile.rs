@@ -3,7 +3,10 @@
 //! delays, the sample times and the breakpoints known in advance.
 //!
 //! The graph checks happen here: algebraic loops are the strongly connected components of the
-//! direct-feedthrough graph (petgraph's Tarjan), reported with the blocks on one cycle.
+//! direct-feedthrough graph (petgraph's Kosaraju, which is iterative: its Tarjan recurses once
+//! per block and overflowed the stack on a chain of 90 000 blocks), reported with the blocks on
+//! one cycle. Everything here is linear in blocks plus wires: one block feeding 10^5 others
+//! took 26 s when each wire was checked against the ones already there.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -117,6 +120,33 @@ impl Model {
         }
     }
 
+    /// The step and row budgets against what the model itself bounds steps by: every step is
+    /// at most the smallest positive delay, and lands on every sample hit. A run that must
+    /// overspend a budget fails here, naming the block, before it starts.
+    pub fn check_budgets(&self, options: &SimOptions) -> Result<()> {
+        let delays = self
+            .delays
+            .iter()
+            .filter(|d| d.delay > 0.0)
+            .map(|d| (d.delay, d.block, "delay", "the delay"));
+        let samples = self
+            .discrete
+            .iter()
+            .map(|(b, ts)| (ts.period, *b, "sample_time", "the sample time"));
+        let floor = delays.chain(samples).min_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((floor, block, param, what)) = floor else {
+            return Ok(());
+        };
+        options
+            .check_step_floor(floor, &|| format!("{what} {floor:e}"))
+            .map_err(|message| Error::Block {
+                at: self.info[block].at.clone(),
+                block: self.info[block].path.clone(),
+                param: Some(param.into()),
+                message,
+            })
+    }
+
     /// Every name a signal can be referred to by, sorted (for "did you mean").
     pub fn signal_name_list(&self) -> Vec<&str> {
         let mut names: Vec<&str> = self.signal_names.keys().map(String::as_str).collect();
@@ -151,7 +181,7 @@ pub fn compile_file_with(
 /// another positive delay (sorted). A traversal per block would be quadratic (a chain of n
 /// sums: each reaches all later ones); instead the sets are computed once per strongly
 /// connected component of the wiring with the positive delays' outgoing wires cut, sinks first
-/// (Tarjan's order), each component's set the union of its successors'.
+/// (the reverse topological order `kosaraju_scc` returns), each component's set the union of its successors'.
 fn downstream_delays(
     consumers: &[Vec<usize>],
     positive_delay: &dyn Fn(usize) -> Option<usize>,
@@ -168,7 +198,7 @@ fn downstream_delays(
             }
         }
     }
-    let sccs = petgraph::algo::tarjan_scc(&graph);
+    let sccs = petgraph::algo::kosaraju_scc(&graph);
     let mut scc_of = vec![0; nb];
     for (k, scc) in sccs.iter().enumerate() {
         for n in scc {
@@ -193,7 +223,7 @@ fn downstream_delays(
         let mut set = Vec::new();
         for n in scc {
             for &c in &consumers[n.index()] {
-                // Successor components come earlier in Tarjan's order and are done; a consumer
+                // Successor components come earlier in that order and are done; a consumer
                 // in this same component adds only its own delay (none: delays are sinks here).
                 if scc_of[c] != k || positive_delay(c).is_some() {
                     reached_through(c, positive_delay, &scc_of, &reach, &mut set);
@@ -262,19 +292,31 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
 
     // The direct-feedthrough graph: an edge source -> consumer when the consumer reads that
     // input in its output function.
+    // (`update_edge` would look through the source's edges for each wire: quadratic for a
+    // block feeding many; a block's own sources are deduplicated instead.)
     let mut graph: DiGraph<usize, ()> = DiGraph::with_capacity(nb, ni);
     let nodes: Vec<NodeIndex> = (0..nb).map(|b| graph.add_node(b)).collect();
+    let mut sources = Vec::new();
     for (b, leaf) in diagram.blocks.iter().enumerate() {
-        for (i, s) in leaf.inputs.iter().enumerate() {
-            if leaf.ports.feedthrough.get(i).copied().unwrap_or(true) {
-                graph.update_edge(nodes[s.block], nodes[b], ());
-            }
+        sources.clear();
+        sources.extend(
+            leaf.inputs
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| leaf.ports.feedthrough.get(i).copied().unwrap_or(true))
+                .map(|(_, s)| s.block),
+        );
+        sources.sort_unstable();
+        sources.dedup();
+        for &source in &sources {
+            graph.add_edge(nodes[source], nodes[b], ());
         }
     }
-    for scc in petgraph::algo::tarjan_scc(&graph) {
+    let mut in_scc = vec![false; nb];
+    for scc in petgraph::algo::kosaraju_scc(&graph) {
         let looped = scc.len() > 1 || graph.contains_edge(scc[0], scc[0]);
         if looped {
-            let cycle = find_cycle(&graph, &scc);
+            let cycle = find_cycle(&graph, &scc, &mut in_scc);
             let names: Vec<String> = cycle
                 .iter()
                 .map(|&n| diagram.blocks[graph[n]].path.clone())
@@ -385,10 +427,12 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
     source_breakpoints.sort_by(|a, b| a.0.total_cmp(&b.0));
 
     // Which delays each block's output reaches, stopping at delays.
+    // Blocks are visited in index order, so a repeated consumer is always the last one pushed
+    // (`contains` over a block feeding 10^5 others was quadratic).
     let mut consumers: Vec<Vec<usize>> = vec![Vec::new(); nb];
     for (b, leaf) in diagram.blocks.iter().enumerate() {
         for s in &leaf.inputs {
-            if !consumers[s.block].contains(&b) {
+            if consumers[s.block].last() != Some(&b) {
                 consumers[s.block].push(b);
             }
         }
@@ -458,18 +502,38 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
     })
 }
 
-/// One cycle through the nodes of a strongly connected component, in edge order.
-fn find_cycle(graph: &DiGraph<usize, ()>, scc: &[NodeIndex]) -> Vec<NodeIndex> {
+/// One cycle through the nodes of a strongly connected component, in edge order. `in_scc` is
+/// all false on entry and on return (a membership mask: `scc.contains` was quadratic).
+fn find_cycle(
+    graph: &DiGraph<usize, ()>,
+    scc: &[NodeIndex],
+    in_scc: &mut [bool],
+) -> Vec<NodeIndex> {
     let start = *scc.iter().min_by_key(|n| graph[**n]).unwrap_or(&scc[0]);
     if graph.contains_edge(start, start) {
         return vec![start];
     }
+    for n in scc {
+        in_scc[n.index()] = true;
+    }
+    let path = shortest_cycle(graph, start, in_scc);
+    for n in scc {
+        in_scc[n.index()] = false;
+    }
+    path.unwrap_or_else(|| scc.to_vec())
+}
+
+fn shortest_cycle(
+    graph: &DiGraph<usize, ()>,
+    start: NodeIndex,
+    in_scc: &[bool],
+) -> Option<Vec<NodeIndex>> {
     // Breadth-first search inside the component for the shortest way back to `start`.
     let mut parent: HashMap<NodeIndex, NodeIndex> = HashMap::new();
     let mut queue = std::collections::VecDeque::from([start]);
     while let Some(n) = queue.pop_front() {
         for m in graph.neighbors(n) {
-            if !scc.contains(&m) {
+            if !in_scc[m.index()] {
                 continue;
             }
             if m == start {
@@ -480,7 +544,7 @@ fn find_cycle(graph: &DiGraph<usize, ()>, scc: &[NodeIndex]) -> Vec<NodeIndex> {
                     path.push(cur);
                 }
                 path.reverse();
-                return path;
+                return Some(path);
             }
             if let std::collections::hash_map::Entry::Vacant(e) = parent.entry(m) {
                 e.insert(n);
@@ -488,7 +552,7 @@ fn find_cycle(graph: &DiGraph<usize, ()>, scc: &[NodeIndex]) -> Vec<NodeIndex> {
             }
         }
     }
-    scc.to_vec()
+    None
 }
 
 #[cfg(test)]

@@ -254,9 +254,15 @@ pub fn is_identifier(name: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
-/// Nesting limit: protects the recursive parser and evaluator from stack overflow on hostile
-/// input such as ten thousand '('. Real parameter expressions nest a handful of levels.
+/// Nesting limit: protects the recursive parser from stack overflow on hostile input such as
+/// ten thousand '('. Real parameter expressions nest a handful of levels.
 const MAX_DEPTH: usize = 200;
+
+/// Height limit of a parsed tree: every walk over it (evaluation, free names, transfer-function
+/// algebra, drop) recurses once per level, and a flat `1+1+...+1` of 10^5 terms, a left-deep
+/// chain of 10^5 levels, overflowed the stack (exit 134). A sum or product of N terms is N
+/// levels; nothing written by hand comes near this.
+pub const MAX_HEIGHT: usize = 500;
 
 #[derive(Clone, Debug, PartialEq)]
 enum TokKind {
@@ -371,6 +377,9 @@ struct Parser {
     depth: usize,
 }
 
+/// A parsed subtree and its height (a leaf is 1).
+type Parsed = (Expr, usize);
+
 impl Parser {
     fn peek(&self) -> Option<&Token> {
         self.toks.get(self.pos)
@@ -393,29 +402,48 @@ impl Parser {
             .map(|t| t.text.as_str())
     }
 
-    fn expr(&mut self) -> Result<Expr, ExprError> {
+    /// `op(lhs, rhs)`, refused when the tree would get taller than [`MAX_HEIGHT`]; `col` is
+    /// the operator's column.
+    fn binary(&self, op: BinOp, lhs: Parsed, rhs: Parsed, col: usize) -> Result<Parsed, ExprError> {
+        let height = 1 + lhs.1.max(rhs.1);
+        if height > MAX_HEIGHT {
+            return Err(err(
+                format!("expression too long: more than {MAX_HEIGHT} operations in one chain (a sum or product of N terms is N levels); split it into several parameters"),
+                col,
+            ));
+        }
+        Ok((Expr::Binary(op, Box::new(lhs.0), Box::new(rhs.0)), height))
+    }
+
+    fn op_col(&self) -> usize {
+        self.peek().map_or(self.end_col, |t| t.col)
+    }
+
+    fn expr(&mut self) -> Result<Parsed, ExprError> {
         let mut lhs = self.term()?;
         while let Some(c @ ('+' | '-')) = self.peek_punct() {
+            let col = self.op_col();
             self.pos += 1;
             let rhs = self.term()?;
             let op = if c == '+' { BinOp::Add } else { BinOp::Sub };
-            lhs = Expr::Binary(op, Box::new(lhs), Box::new(rhs));
+            lhs = self.binary(op, lhs, rhs, col)?;
         }
         Ok(lhs)
     }
 
-    fn term(&mut self) -> Result<Expr, ExprError> {
+    fn term(&mut self) -> Result<Parsed, ExprError> {
         let mut lhs = self.unary()?;
         while let Some(c @ ('*' | '/')) = self.peek_punct() {
+            let col = self.op_col();
             self.pos += 1;
             let rhs = self.unary()?;
             let op = if c == '*' { BinOp::Mul } else { BinOp::Div };
-            lhs = Expr::Binary(op, Box::new(lhs), Box::new(rhs));
+            lhs = self.binary(op, lhs, rhs, col)?;
         }
         Ok(lhs)
     }
 
-    fn unary(&mut self) -> Result<Expr, ExprError> {
+    fn unary(&mut self) -> Result<Parsed, ExprError> {
         self.depth += 1;
         if self.depth > MAX_DEPTH {
             let col = self.peek().map_or(self.end_col, |t| t.col);
@@ -427,7 +455,7 @@ impl Parser {
         let result = match self.peek_punct() {
             Some('-') => {
                 self.pos += 1;
-                self.unary().map(|e| Expr::Neg(Box::new(e)))
+                self.unary().map(|(e, h)| (Expr::Neg(Box::new(e)), h + 1))
             }
             Some('+') => {
                 self.pos += 1;
@@ -439,14 +467,15 @@ impl Parser {
         result
     }
 
-    fn power(&mut self) -> Result<Expr, ExprError> {
+    fn power(&mut self) -> Result<Parsed, ExprError> {
         let base = self.primary()?;
         if self.peek_punct() == Some('^') {
+            let col = self.op_col();
             self.pos += 1;
             // The exponent is a `unary`, which recurses back into `power`: right-associative,
             // and `2^-1` works without parentheses.
             let exp = self.unary()?;
-            return Ok(Expr::Binary(BinOp::Pow, Box::new(base), Box::new(exp)));
+            return self.binary(BinOp::Pow, base, exp, col);
         }
         Ok(base)
     }
@@ -474,14 +503,14 @@ impl Parser {
         }
     }
 
-    fn primary(&mut self) -> Result<Expr, ExprError> {
+    fn primary(&mut self) -> Result<Parsed, ExprError> {
         let Some(tok) = self.peek().cloned() else {
             return Err(self.expected_operand());
         };
         match tok.kind {
             TokKind::Num(v) => {
                 self.pos += 1;
-                Ok(Expr::Num(v))
+                Ok((Expr::Num(v), 1))
             }
             TokKind::Ident(name) => {
                 self.pos += 1;
@@ -495,7 +524,7 @@ impl Parser {
                         tok.col,
                     ))
                 } else {
-                    Ok(Expr::Name(name))
+                    Ok((Expr::Name(name), 1))
                 }
             }
             TokKind::Punct('(') => {
@@ -538,7 +567,12 @@ impl Parser {
         }
     }
 
-    fn call(&mut self, name: String, name_col: usize, open_col: usize) -> Result<Expr, ExprError> {
+    fn call(
+        &mut self,
+        name: String,
+        name_col: usize,
+        open_col: usize,
+    ) -> Result<Parsed, ExprError> {
         let Some(arity) = function_arity(&name) else {
             let mut msg = format!("unknown function '{name}'");
             if name == "log" {
@@ -549,9 +583,18 @@ impl Parser {
             return Err(err(msg, name_col));
         };
         let mut args = Vec::new();
+        let mut height = 1;
         if self.peek_punct() != Some(')') {
             loop {
-                args.push(self.expr()?);
+                let (arg, h) = self.expr()?;
+                if h + 1 > MAX_HEIGHT {
+                    return Err(err(
+                        format!("expression too long: more than {MAX_HEIGHT} operations in one chain; split it into several parameters"),
+                        name_col,
+                    ));
+                }
+                height = height.max(h + 1);
+                args.push(arg);
                 if self.peek_punct() == Some(',') {
                     self.pos += 1;
                 } else {
@@ -563,7 +606,7 @@ impl Parser {
         if !arity.accepts(args.len()) {
             return Err(err(arity_message(&name, arity, args.len()), name_col));
         }
-        Ok(Expr::Call(name, args))
+        Ok((Expr::Call(name, args), height))
     }
 }
 
@@ -577,7 +620,7 @@ pub fn parse(src: &str) -> Result<Expr, ExprError> {
         end_col,
         depth: 0,
     };
-    let e = p.expr()?;
+    let (e, _height) = p.expr()?;
     if let Some(t) = p.peek() {
         let msg = match (&t.kind, p.prev_text()) {
             (TokKind::Punct(')'), _) => "unexpected ')' (no matching '(')".to_string(),
@@ -652,19 +695,25 @@ impl Expr {
     ///
     /// Appends to `out` in order of first appearance, skipping names already in `out`.
     pub fn names(&self, out: &mut Vec<String>) {
+        // A set beside the list: `max(a0, ..., a99999)` took 12 s with `out.contains`.
+        let mut seen: std::collections::HashSet<String> = out.iter().cloned().collect();
+        self.collect_names(out, &mut seen);
+    }
+
+    fn collect_names(&self, out: &mut Vec<String>, seen: &mut std::collections::HashSet<String>) {
         match self {
             Expr::Num(_) => {}
             Expr::Name(n) => {
-                if constant(n).is_none() && !out.contains(n) {
+                if constant(n).is_none() && seen.insert(n.clone()) {
                     out.push(n.clone());
                 }
             }
-            Expr::Neg(a) => a.names(out),
+            Expr::Neg(a) => a.collect_names(out, seen),
             Expr::Binary(_, a, b) => {
-                a.names(out);
-                b.names(out);
+                a.collect_names(out, seen);
+                b.collect_names(out, seen);
             }
-            Expr::Call(_, args) => args.iter().for_each(|a| a.names(out)),
+            Expr::Call(_, args) => args.iter().for_each(|a| a.collect_names(out, seen)),
         }
     }
 

@@ -21,6 +21,12 @@ use crate::yaml::{self, SourceMap};
 /// How deep subsystems may nest (a guard against runaway recursion through distinct files).
 const MAX_NESTING: usize = 32;
 
+/// The most blocks a diagram may have once flattened, unless its `simulation:` section raises
+/// it with `max_blocks`: eight files under 1 KB, each including the next ten times, reached
+/// 10^6 blocks and 4.4 GB in 90 s. About 3 KB of memory per block; the paper's diagrams have
+/// under a hundred.
+pub const DEFAULT_MAX_BLOCKS: usize = 100_000;
+
 /// A signal: output `port` of leaf block `block` (indices into [`Diagram::blocks`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct SignalRef {
@@ -122,6 +128,7 @@ pub fn load_with(
         by_path: HashMap::new(),
         leaves: Vec::new(),
         chain: Vec::new(),
+        max_blocks: DEFAULT_MAX_BLOCKS,
     };
     let top = loader.load_file(path, overrides, "", None, &Location::new(path, None))?;
     let TopLevel {
@@ -275,8 +282,11 @@ struct Loader<'r> {
     nodes: Vec<Node>,
     by_path: HashMap<String, usize>,
     leaves: Vec<PendingLeaf>,
-    /// Canonical paths of the files being loaded, outermost first (recursion check).
-    chain: Vec<PathBuf>,
+    /// The files being loaded, outermost first: (canonical path for the recursion check,
+    /// path as reached for messages).
+    chain: Vec<(PathBuf, PathBuf)>,
+    /// The limit on `nodes.len()` (every block of every file, as flattened).
+    max_blocks: usize,
 }
 
 impl Loader<'_> {
@@ -315,9 +325,12 @@ impl Loader<'_> {
         (self.edit)(&mut spec);
         let source = SourceMap::new(&text);
         let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
-        if self.chain.contains(&canonical) {
-            let mut cycle: Vec<String> =
-                self.chain.iter().map(|p| p.display().to_string()).collect();
+        if self.chain.iter().any(|(c, _)| *c == canonical) {
+            let mut cycle: Vec<String> = self
+                .chain
+                .iter()
+                .map(|(c, _)| c.display().to_string())
+                .collect();
             cycle.push(canonical.display().to_string());
             return Err(Error::Block {
                 at: included_at.clone(),
@@ -338,7 +351,7 @@ impl Loader<'_> {
                 message: format!("subsystems nested deeper than {MAX_NESTING} levels"),
             });
         }
-        self.chain.push(canonical);
+        self.chain.push((canonical, path.to_path_buf()));
 
         let scope = params::evaluate(&spec.params, overrides, &Scope::default()).map_err(|e| {
             let line = source
@@ -355,6 +368,10 @@ impl Loader<'_> {
             }
         })?;
 
+        if parent.is_none() {
+            self.max_blocks = max_blocks(&spec, &scope, path, &source)?;
+        }
+
         // First pass: create the nodes of this file so that references may point forward.
         let mut inport_order: Vec<(f64, usize, String)> = Vec::new();
         let mut outport_order: Vec<(f64, usize, String)> = Vec::new();
@@ -364,6 +381,23 @@ impl Loader<'_> {
             check_block_name(name, &at)?;
             let full = format!("{prefix}{name}");
             let node_index = self.nodes.len();
+            if node_index >= self.max_blocks {
+                let files: Vec<String> = self
+                    .chain
+                    .iter()
+                    .map(|(_, p)| p.display().to_string())
+                    .collect();
+                return Err(Error::Block {
+                    at,
+                    block: full,
+                    param: None,
+                    message: format!(
+                        "the diagram has more than {} blocks with its subsystems flattened (reached through {}); raise `max_blocks` in the top file's `simulation:` section if that many are meant",
+                        self.max_blocks,
+                        files.join(" -> ")
+                    ),
+                });
+            }
             let kind = match block.kind.as_str() {
                 "subsystem" => {
                     subsystems.push((node_index, name.clone(), block.clone()));
@@ -777,6 +811,31 @@ impl Loader<'_> {
             message: "outport is not connected: give `in: [signal]`".into(),
         })
     }
+}
+
+/// The top-level file's `simulation: {max_blocks: N}`, else [`DEFAULT_MAX_BLOCKS`].
+fn max_blocks(spec: &DiagramSpec, scope: &Scope, path: &Path, source: &SourceMap) -> Result<usize> {
+    let Some(value) = &spec.simulation.max_blocks else {
+        return Ok(DEFAULT_MAX_BLOCKS);
+    };
+    let option_error = |message: String| Error::Option {
+        at: Location::new(
+            path,
+            source
+                .field("simulation", "max_blocks", "max_blocks")
+                .or_else(|| source.entry("simulation", "max_blocks"))
+                .or_else(|| source.top_key("simulation")),
+        ),
+        option: "max_blocks".into(),
+        message,
+    };
+    let n = value_to_number(value, scope).map_err(option_error)?;
+    if !((1.0..=1e9).contains(&n) && n.fract() == 0.0) {
+        return Err(option_error(format!(
+            "must be a whole number from 1 to 1e9, got {n}"
+        )));
+    }
+    Ok(n as usize)
 }
 
 /// `blk.port` -> (`blk`, Some(`port`)); block names cannot contain dots.

@@ -43,6 +43,14 @@ impl SolverKind {
     }
 }
 
+/// The default budget of solver steps (accepted and rejected) of one run: about ten seconds of
+/// a small diagram. A 1e-9 s delay used to be accepted and wrote 2–4 GB in 30 s.
+pub const DEFAULT_MAX_STEPS: u64 = 10_000_000;
+
+/// The default budget of recorded rows of one run: 10^6 rows of ten columns are about 200 MB
+/// of CSV (`output_step` could ask for 27 GB).
+pub const DEFAULT_MAX_ROWS: u64 = 1_000_000;
+
 /// Every solver option, evaluated.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimOptions {
@@ -64,8 +72,12 @@ pub struct SimOptions {
     pub output_step: Option<f64>,
     /// How many transport delays a breakpoint is carried through (t0 + D1 + ... + Dk, k <= depth).
     pub delay_breakpoint_depth: usize,
-    /// A budget of solver steps, accepted and rejected (default: none). Bounds any run.
-    pub max_steps: Option<u64>,
+    /// A budget of solver steps, accepted and rejected ([`DEFAULT_MAX_STEPS`]). Bounds any
+    /// run; checked before the run against what the step limits imply, and at every step.
+    pub max_steps: u64,
+    /// A budget of recorded rows ([`DEFAULT_MAX_ROWS`]); checked before the run against the
+    /// output grid or the smallest possible step count, and at every row.
+    pub max_rows: u64,
 }
 
 impl Default for SimOptions {
@@ -82,7 +94,8 @@ impl Default for SimOptions {
             step: None,
             output_step: None,
             delay_breakpoint_depth: 4,
-            max_steps: None,
+            max_steps: DEFAULT_MAX_STEPS,
+            max_rows: DEFAULT_MAX_ROWS,
         }
     }
 }
@@ -155,15 +168,20 @@ impl SimOptions {
             }
             options.delay_breakpoint_depth = depth as usize;
         }
-        if let Some(steps) = number("max_steps", &spec.max_steps)? {
-            if !((1.0..=9e15).contains(&steps) && steps.fract() == 0.0) {
-                return Err(Error::Option {
-                    at: at("max_steps"),
-                    option: "max_steps".into(),
-                    message: format!("must be a whole number >= 1, got {steps}"),
-                });
+        for (option, value, budget) in [
+            ("max_steps", &spec.max_steps, &mut options.max_steps),
+            ("max_rows", &spec.max_rows, &mut options.max_rows),
+        ] {
+            if let Some(n) = number(option, value)? {
+                if !((1.0..=9e15).contains(&n) && n.fract() == 0.0) {
+                    return Err(Error::Option {
+                        at: at(option),
+                        option: option.into(),
+                        message: format!("must be a whole number from 1 to 9e15, got {n}"),
+                    });
+                }
+                *budget = n as u64;
             }
-            options.max_steps = Some(steps as u64);
         }
         options
             .validate()
@@ -237,28 +255,65 @@ impl SimOptions {
                 format!("solver `{}` is fixed-step: give `step`", self.solver.name()),
             ));
         }
+        for (name, v) in [("max_steps", self.max_steps), ("max_rows", self.max_rows)] {
+            if v == 0 {
+                return Err((name, "must be at least 1".into()));
+            }
+        }
         let span = self.stop - self.start;
         if let Some(out) = self.output_step {
-            if span / out > 1e9 {
+            let rows = (span / out).floor() + 1.0;
+            if rows > self.max_rows as f64 {
                 return Err((
                     "output_step",
                     format!(
-                        "{out} gives more than 1e9 rows over [{}, {}]",
-                        self.start, self.stop
+                        "{out} gives {} rows over [{}, {}], more than the row budget max_rows = {}; use a larger output_step, or raise `max_rows` in `simulation:` (or --max-rows) if that many are meant",
+                        show_count(rows),
+                        self.start,
+                        self.stop,
+                        self.max_rows
                     ),
                 ));
             }
         }
-        if let Some(step) = self.step {
-            if self.solver.is_fixed_step() && span / step > 1e10 {
-                return Err((
-                    "step",
-                    format!(
-                        "{step} needs more than 1e10 steps over [{}, {}]",
-                        self.start, self.stop
-                    ),
-                ));
-            }
+        let (option, bound) = if self.solver.is_fixed_step() {
+            ("step", self.step.unwrap_or(span))
+        } else {
+            ("max_step", self.effective_max_step())
+        };
+        self.check_step_floor(bound, &|| format!("{option} = {bound}"))
+            .map_err(|message| (option, message))
+    }
+
+    /// Every step is at most `floor` (a fixed step, `max_step`, the smallest delay, the
+    /// shortest sample time: `what` says which), so the run takes at least span / floor steps
+    /// and, recording every step, writes as many rows. Either past its budget is an error
+    /// before the run.
+    pub fn check_step_floor(
+        &self,
+        floor: f64,
+        what: &dyn Fn() -> String,
+    ) -> std::result::Result<(), String> {
+        let steps = ((self.stop - self.start) / floor).ceil();
+        if steps > self.max_steps as f64 {
+            return Err(format!(
+                "{} limits every step, so [{}, {}] takes at least {} steps, more than the step budget max_steps = {}; raise `max_steps` in `simulation:` (or --max-steps) if that many are meant",
+                what(),
+                self.start,
+                self.stop,
+                show_count(steps),
+                self.max_steps
+            ));
+        }
+        if self.output_step.is_none() && steps + 1.0 > self.max_rows as f64 {
+            return Err(format!(
+                "{} limits every step, so recording every step over [{}, {}] writes at least {} rows, more than the row budget max_rows = {}; give an `output_step`, or raise `max_rows` in `simulation:` (or --max-rows)",
+                what(),
+                self.start,
+                self.stop,
+                show_count(steps + 1.0),
+                self.max_rows
+            ));
         }
         Ok(())
     }
@@ -266,5 +321,14 @@ impl SimOptions {
     /// The largest step the solver may take.
     pub fn effective_max_step(&self) -> f64 {
         self.max_step.unwrap_or((self.stop - self.start) / 50.0)
+    }
+}
+
+/// A step or row count for messages: exact up to 10^15, else in e-notation.
+fn show_count(n: f64) -> String {
+    if n < 1e15 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:e}")
     }
 }

@@ -98,7 +98,11 @@ fn parse_def(name: &str, text: &str, overridden: bool) -> Result<Def, ParamError
         }),
         Err(e) => {
             let message = if overridden {
-                format!("in the override '{name}={text}': {}", e.message)
+                format!(
+                    "in the override '{name}={}': {}",
+                    crate::error::quote(text),
+                    e.message
+                )
             } else {
                 e.message
             };
@@ -177,7 +181,11 @@ pub fn evaluate(
                         .chain(outer.values.keys().map(String::as_str));
                     let mut msg = format!("unknown name '{u}'{}", did_you_mean(u, cands));
                     if *overridden {
-                        msg = format!("in the override '{}={text}': {msg}", names[i]);
+                        msg = format!(
+                            "in the override '{}={}': {msg}",
+                            names[i],
+                            crate::error::quote(text)
+                        );
                     }
                     return Err(fail(names[i], msg, expr::locate_name(text, u)));
                 }
@@ -211,7 +219,7 @@ pub fn evaluate(
         if !v.is_finite() {
             let origin = match &defs[i] {
                 Def::Number(_) => String::new(),
-                Def::Expr { text, .. } => format!(" ('{text}')"),
+                Def::Expr { text, .. } => format!(" ('{}')", crate::error::quote(text)),
             };
             return Err(fail(
                 names[i],

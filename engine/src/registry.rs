@@ -293,9 +293,13 @@ pub fn value_to_number(v: &Value, scope: &Scope) -> Result<f64, String> {
 }
 
 /// `message in "text" at column N`.
+/// A long text is quoted around the column only ([`crate::error::quote_around`]).
 pub fn describe_expr_error(text: &str, e: &expr::ExprError) -> String {
     match e.column {
-        Some(c) => format!("{} in \"{}\" at column {}", e.message, text, c),
-        None => format!("{} in \"{}\"", e.message, text),
+        Some(c) => {
+            let part = crate::error::quote_around(text, c);
+            format!("{} in \"{part}\" at column {c}", e.message)
+        }
+        None => format!("{} in \"{}\"", e.message, crate::error::quote(text)),
     }
 }

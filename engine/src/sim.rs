@@ -159,6 +159,7 @@ fn simulate_inner(
             option: option.to_string(),
             message,
         })?;
+    model.check_budgets(options)?;
     let mut run = Run::new(model, options.clone(), hook);
     let result = run.run(recorder);
     // Every block gets its `finish`, whatever happened (the hardware block's safe state).
@@ -601,6 +602,12 @@ impl<'m, 'h> Run<'m, 'h> {
         for (slot, (_, s)) in self.row.iter_mut().zip(&self.sys.model.record) {
             *slot = self.sys.signals[*s];
         }
+        if self.stats.rows as u64 >= self.opts.max_rows {
+            return Err(Error::Stopped {
+                t,
+                message: format!("the row budget max_rows = {} is spent (give an `output_step`, or raise `max_rows` in `simulation:` or with --max-rows)", self.opts.max_rows),
+            });
+        }
         self.stats.rows += 1;
         recorder.row(t, &self.row).map_err(Error::Output)
     }
@@ -755,13 +762,12 @@ impl<'m, 'h> Run<'m, 'h> {
                 });
             }
 
-            if let Some(budget) = self.opts.max_steps {
-                if (self.stats.accepted_steps + self.stats.rejected_steps) as u64 >= budget {
-                    return Err(Error::Stopped {
-                        t,
-                        message: format!("the step budget max_steps = {budget} is spent (raise it, or loosen rtol/atol)"),
-                    });
-                }
+            let budget = self.opts.max_steps;
+            if (self.stats.accepted_steps + self.stats.rejected_steps) as u64 >= budget {
+                return Err(Error::Stopped {
+                    t,
+                    message: format!("the step budget max_steps = {budget} is spent (raise `max_steps` in `simulation:` or with --max-steps, or loosen rtol/atol)"),
+                });
             }
             let x0 = std::mem::take(&mut self.x);
             let mut x1 = std::mem::take(&mut self.x1);

@@ -74,6 +74,11 @@ pub struct SimulationSpec {
     pub delay_breakpoint_depth: Option<Value>,
     /// A budget of solver steps (accepted and rejected); the run fails when it is spent.
     pub max_steps: Option<Value>,
+    /// A budget of recorded rows.
+    pub max_rows: Option<Value>,
+    /// The most blocks the diagram may have once its subsystems are flattened (read while
+    /// loading, from the top-level file only).
+    pub max_blocks: Option<Value>,
 }
 
 /// One block: its type, its inputs and its type-specific fields.

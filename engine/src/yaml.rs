@@ -22,8 +22,15 @@ pub struct YamlError {
     pub column: Option<usize>,
 }
 
+/// How deeply flow collections (`[...]`, `{...}`) may nest. The YAML scanner's time grows
+/// with the square of the nesting (200 KB of `[[[...]]]` took 38 s, 500 KB two minutes,
+/// before serde_yaml's own recursion limit of 128 said no); a diagram needs four or five
+/// levels (a matrix in a block in `blocks:`).
+pub const MAX_FLOW_DEPTH: usize = 64;
+
 /// Parse a diagram file's text.
 pub fn parse_diagram(text: &str) -> Result<DiagramSpec, YamlError> {
+    check_flow_depth(text)?;
     let spec = serde_yaml::from_str::<DiagramSpec>(text).map_err(yaml_error)?;
     // Maps into IndexMap keep the last of two equal keys without a word; serde_yaml's own
     // Value rejects them, so a second pass catches a block, parameter or field written twice.
@@ -31,10 +38,112 @@ pub fn parse_diagram(text: &str) -> Result<DiagramSpec, YamlError> {
     Ok(spec)
 }
 
+/// Refuse flow collections nested deeper than [`MAX_FLOW_DEPTH`], in one linear pass and
+/// before the YAML scanner sees them. A bracket counts where YAML reads it as one: inside a
+/// flow collection, or where a value starts; quoted scalars, comments and block scalars
+/// (`|`, `>`) are skipped. Anything else is left to serde_yaml to judge.
+fn check_flow_depth(text: &str) -> Result<(), YamlError> {
+    let mut depth = 0usize;
+    let (mut line, mut col) = (1usize, 0usize);
+    // The last character that was not a space: a value starts after `:`, `-`, `?`, `,`, an
+    // opening bracket or at the start of a line.
+    let mut prev: Option<char> = None;
+    // Inside a block scalar: the indentation of the line that opened it.
+    let mut block_scalar: Option<usize> = None;
+    let mut at_line_start = true;
+    let mut indent = 0usize;
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        col += 1;
+        if c == '\n' {
+            (line, col, prev, at_line_start, indent) = (line + 1, 0, None, true, 0);
+            continue;
+        }
+        if at_line_start {
+            if c == ' ' {
+                indent += 1;
+                continue;
+            }
+            at_line_start = false;
+            if let Some(opened) = block_scalar {
+                if indent > opened {
+                    skip_line(&mut chars);
+                    (line, col, prev, at_line_start, indent) = (line + 1, 0, None, true, 0);
+                    continue;
+                }
+                block_scalar = None;
+            }
+        }
+        let value_start = matches!(prev, None | Some(':' | '-' | '?' | ',' | '[' | '{'));
+        match c {
+            ' ' | '\t' | '\r' => continue,
+            '#' => {
+                skip_line(&mut chars);
+                (line, col, prev, at_line_start, indent) = (line + 1, 0, None, true, 0);
+                continue;
+            }
+            '"' | '\'' if value_start => {
+                // A quoted scalar, possibly over several lines; `\"` and `''` do not end it.
+                while let Some(q) = chars.next() {
+                    col += 1;
+                    if q == '\n' {
+                        (line, col) = (line + 1, 0);
+                    } else if c == '"' && q == '\\' {
+                        if chars.next() == Some('\n') {
+                            (line, col) = (line + 1, 0);
+                        } else {
+                            col += 1;
+                        }
+                    } else if q == c {
+                        if c == '\'' && chars.peek() == Some(&'\'') {
+                            chars.next();
+                            col += 1;
+                        } else {
+                            break;
+                        }
+                    }
+                }
+            }
+            '|' | '>' if value_start && depth == 0 => block_scalar = Some(indent),
+            '[' | '{' if value_start || depth > 0 => {
+                depth += 1;
+                if depth > MAX_FLOW_DEPTH {
+                    return Err(YamlError {
+                        message: format!(
+                            "lists and maps nested more than {MAX_FLOW_DEPTH} levels deep (`[` and `{{` inside each other); a diagram needs a handful"
+                        ),
+                        line: Some(line),
+                        column: Some(col),
+                    });
+                }
+            }
+            ']' | '}' if depth > 0 => depth -= 1,
+            // Inside a plain scalar (`name: a[b`): not a bracket, and not a value start after.
+            '[' | '{' => continue,
+            _ => {}
+        }
+        prev = Some(c);
+    }
+    Ok(())
+}
+
+fn skip_line(chars: &mut std::iter::Peekable<std::str::Chars<'_>>) {
+    for c in chars.by_ref() {
+        if c == '\n' {
+            break;
+        }
+    }
+}
+
 fn yaml_error(e: serde_yaml::Error) -> YamlError {
     let location = e.location();
     YamlError {
-        message: clean_message(&e.to_string()),
+        // serde_yaml quotes the offending value whole: a whole file when the file is one
+        // scalar (`/etc/passwd` given as a diagram).
+        message: crate::error::cut_middle(
+            &clean_message(&e.to_string()),
+            4 * crate::error::QUOTE_LIMIT,
+        ),
         line: location.as_ref().map(|l| l.line()),
         column: location.as_ref().map(|l| l.column()),
     }
@@ -218,6 +327,45 @@ mod tests {
         let found = rx.recv_timeout(std::time::Duration::from_secs(60));
         // No line of its own: the block's line, and none for the parameter.
         assert_eq!(found, Ok((Some(2), None)));
+    }
+
+    #[test]
+    fn deep_flow_nesting_is_refused_where_it_goes_too_deep() {
+        // 64 `[` inside a `{` on line 2: the last `[` is level 65, at column 9 + 64 (after
+        // `  w: {x: `).
+        let text = format!(
+            "blocks:\n  w: {{x: {}{}}}\n",
+            "[".repeat(64),
+            "]".repeat(64)
+        );
+        let e = parse_diagram(&text).unwrap_err();
+        assert!(
+            e.message.starts_with("lists and maps nested more than 64"),
+            "{}",
+            e.message
+        );
+        assert_eq!((e.line, e.column), (Some(2), Some(9 + 64)));
+        // 64 levels are fine as far as nesting goes (serde_yaml then says what it thinks).
+        let ok = format!("blocks:\n  w: {}{}\n", "[".repeat(64), "]".repeat(64));
+        assert!(!parse_diagram(&ok)
+            .unwrap_err()
+            .message
+            .contains("nested more"));
+        // Brackets in quotes, comments, block scalars and plain scalars do not count.
+        let deep = "[".repeat(100);
+        for text in [
+            format!("name: \"{deep}\"\nblocks: {{}}\n"),
+            format!("name: '{deep}'\nblocks: {{}}\n"),
+            format!("# {deep}\nblocks: {{}}  # {deep}\n"),
+            format!("description: |\n  {deep}\n  {deep}\nblocks: {{}}\n"),
+            format!("name: a{deep}\nblocks: {{}}\n"),
+        ] {
+            assert!(
+                parse_diagram(&text).is_ok(),
+                "{text}: {:?}",
+                parse_diagram(&text).err()
+            );
+        }
     }
 
     #[test]
