@@ -4,8 +4,8 @@
 //! (including files that include themselves). Every case must load, compile and run a short
 //! simulation, or fail with a typed error: no panic, no hang.
 //!
-//! The run is bounded through the options (the engine has no step budget): stop <= start + 1,
-//! min_step >= 1e-6, fixed step and max_step >= 1e-5, output_step >= 1e-4. The hardware blocks
+//! The run is bounded through the options, tighter than the engine's default budgets: stop <=
+//! start + 1, min_step >= 1e-6, fixed step and max_step >= 1e-5, output_step >= 1e-4. The hardware blocks
 //! (`tom1a*`) are left out: a random `log:` or `backend:` would touch files or the network.
 
 use std::path::Path;

@@ -1,8 +1,10 @@
 //! bytes -> YAML text -> load + compile + a short simulation. No input may panic or hang;
 //! every failure must be a typed `blocksim_engine::error::Error`.
 //!
-//! The engine has no step budget, so the run is bounded through its options: stop <= start + 1,
-//! min_step >= 1e-6 (adaptive), step and max_step >= 1e-5 (fixed-step), output_step >= 1e-4.
+//! The engine's default budgets (10^7 steps, 10^6 rows) allow seconds per input; to keep each
+//! input to milliseconds the run is bounded further through its options: stop <= start + 1,
+//! min_step >= 1e-6 (adaptive), step and max_step >= 1e-5 (fixed-step), output_step >= 1e-4,
+//! max_steps <= 10^5.
 //! The registry is the standard library plus `subsystem`; the hardware blocks are left out so
 //! that no input can open a serial port, a TCP connection or a log file.
 //!
@@ -73,6 +75,7 @@ fuzz_target!(|data: &[u8]| {
     if let Some(out) = options.output_step.as_mut() {
         *out = out.max(1e-4);
     }
+    options.max_steps = options.max_steps.min(100_000);
     if let Some(min) = options.min_step {
         if let Some(max) = options.max_step {
             options.max_step = Some(max.max(min));
