@@ -423,6 +423,22 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
                 source_breakpoints.push((t, b));
             }
         }
+        // Every switching time is a landing of the solver, so a step; the step budget also
+        // bounds their memory (20 pulse trains of 10^6 edges each took 850 MB at compile).
+        if source_breakpoints.len() as u64 > options.max_steps {
+            return Err(Error::Block {
+                at: leaf.at.clone(),
+                block: leaf.path.clone(),
+                param: None,
+                message: format!(
+                    "with this block the diagram declares {} switching times over [{:?}, {:?}], more than the step budget max_steps = {} (the solver lands on each); raise `max_steps` in `simulation:` (or --max-steps) if that many are meant",
+                    source_breakpoints.len(),
+                    options.start,
+                    options.stop,
+                    options.max_steps
+                ),
+            });
+        }
     }
     source_breakpoints.sort_by(|a, b| a.0.total_cmp(&b.0));
 
