@@ -937,3 +937,24 @@ fn messages_escape_control_characters_and_cut_long_quotes() {
         outcome.stderr
     );
 }
+
+/// Item 13: `blocks:` written as one flow map on one line was searched once per block for
+/// the block's line (4·10^4 blocks: 20 s, quadratic). The section's keys are indexed once; a
+/// fault in the last of 10^5 + 2 blocks is still reported at its block and line. The time is
+/// measured in BENCHMARKS.md, not asserted.
+#[test]
+fn a_one_line_flow_map_of_100000_blocks_is_located() {
+    let n = 100_000;
+    let blocks: Vec<String> = (0..n)
+        .map(|i| format!("g{i}: {{type: gain, gain: 1, in: [c]}}"))
+        .collect();
+    let text = format!(
+        "simulation: {{max_blocks: 200000}}\nblocks: {{c: {{type: constant, value: 1}}, {}, bad: {{type: gain, gian: 1, in: [c]}}}}\n",
+        blocks.join(", ")
+    );
+    let outcome = run_blocksim("flow-map", &[("f.yaml", text)], "check", &[], GENEROUS);
+    assert_clean_error(
+        &outcome,
+        &["f.yaml:2: block `bad`: unknown field `gian` for a `gain` block"],
+    );
+}

@@ -197,6 +197,14 @@ impl SourceMap {
                     if !top.contains_key(key) {
                         top.insert(key.to_string(), i + 1);
                         section = Some(key.to_string());
+                        // A section written as a flow map on its own line
+                        // (`blocks: {a: {...}, b: {...}}`): its keys are indexed too. Searching
+                        // the line once per block was quadratic (4·10^4 blocks: 20 s).
+                        let rest = &line[line.find(':').map_or(line.len(), |c| c + 1)..];
+                        let entries = children.entry(key.to_string()).or_default();
+                        for name in flow_map_keys(rest) {
+                            entries.entry(name.to_string()).or_insert(i + 1);
+                        }
                     }
                 }
                 continue;
@@ -227,17 +235,16 @@ impl SourceMap {
 
     /// Line of the entry `name` directly under the top-level `section`.
     pub fn entry(&self, section: &str, name: &str) -> Option<usize> {
-        let start = self.top_key(section)?; // 1-based line of `section:`; children follow
-        let section_line = &self.lines[start - 1];
-        if inline_key(section_line, name, section.len() + 1).is_some() {
-            return Some(start);
-        }
         self.children.get(section)?.get(name).copied()
     }
 
     /// Line of field `field` of the entry `name` under `section` (same line for a flow map).
     pub fn field(&self, section: &str, name: &str, field: &str) -> Option<usize> {
         let entry = self.entry(section, name)?;
+        if Some(entry) == self.top_key(section) {
+            // The whole section is one flow map on this line: nothing finer to find.
+            return Some(entry);
+        }
         let entry_line = &self.lines[entry - 1];
         if inline_key(entry_line, field, 0).is_some() && key_of(entry_line) != Some(field) {
             return Some(entry);
@@ -273,6 +280,81 @@ fn key_of(line: &str) -> Option<&str> {
     let colon = t.find(':')?;
     let key = t[..colon].trim().trim_matches(['"', '\'']);
     (!key.is_empty() && !key.contains(['{', '[', ' '])).then_some(key)
+}
+
+/// The keys of the flow map that `text` starts with (after spaces), at its own level only;
+/// stops at the end of the text (a flow map continued on the next lines yields its first
+/// line's keys). Quoted keys lose their quotes.
+fn flow_map_keys(text: &str) -> Vec<&str> {
+    let mut keys = Vec::new();
+    let trimmed = text.trim_start();
+    if !trimmed.starts_with('{') {
+        return keys;
+    }
+    let bytes = trimmed.as_bytes();
+    let mut depth = 0usize;
+    // Where the current top-level key starts, and whether its value is being read.
+    let (mut key_start, mut in_value) = (None, false);
+    // The last byte that was not a space: a quote opens a scalar only at a token's start.
+    let mut prev = b'{';
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i];
+        match c {
+            b'"' | b'\'' if matches!(prev, b'{' | b'[' | b',' | b':') => {
+                let open = i;
+                i += 1;
+                while i < bytes.len() {
+                    if c == b'"' && bytes[i] == b'\\' {
+                        i += 2;
+                        continue;
+                    }
+                    if bytes[i] == c {
+                        if c == b'\'' && bytes.get(i + 1) == Some(&b'\'') {
+                            i += 2;
+                            continue;
+                        }
+                        break;
+                    }
+                    i += 1;
+                }
+                if depth == 1 && !in_value && key_start.is_none() {
+                    key_start = Some(open);
+                }
+            }
+            b'{' | b'[' => {
+                depth += 1;
+                if depth == 1 {
+                    (key_start, in_value) = (None, false);
+                }
+            }
+            b'}' | b']' => {
+                depth = depth.saturating_sub(1);
+                if depth == 0 {
+                    break;
+                }
+            }
+            b',' if depth == 1 => (key_start, in_value) = (None, false),
+            b':' if depth == 1 && !in_value => {
+                if let Some(start) = key_start.take() {
+                    let key = trimmed[start..i].trim().trim_matches(['"', '\'']);
+                    if !key.is_empty() {
+                        keys.push(key);
+                    }
+                }
+                in_value = true;
+            }
+            b' ' | b'\t' => {
+                i += 1;
+                continue;
+            }
+            _ if depth == 1 && !in_value && key_start.is_none() => key_start = Some(i),
+            _ => {}
+        }
+        prev = c;
+        i += 1;
+    }
+    keys
 }
 
 /// Column of `key:` inside a flow map on this line (after byte offset `from`).
@@ -366,6 +448,25 @@ mod tests {
                 parse_diagram(&text).err()
             );
         }
+    }
+
+    #[test]
+    fn a_section_written_as_one_flow_map_is_indexed() {
+        let map = SourceMap::new(
+            "name: x\nblocks: {w: {type: step, time: 1}, 'q r': {in: [w, \"a, b: c\"]}, g: {type: gain}}\nrecord: [w]\n",
+        );
+        for name in ["w", "q r", "g"] {
+            assert_eq!(map.entry("blocks", name), Some(2), "{name}");
+        }
+        // Keys of the blocks' own maps, and text inside quotes, are not entries.
+        for name in ["type", "time", "in", "a", "b"] {
+            assert_eq!(map.entry("blocks", name), None, "{name}");
+        }
+        assert_eq!(map.field("blocks", "g", "type"), Some(2));
+        assert_eq!(
+            flow_map_keys(" {a: 1, \"b\": [1, {c: 2}], d: don't, e: 3"),
+            ["a", "b", "d", "e"]
+        );
     }
 
     #[test]
