@@ -101,6 +101,9 @@ struct RunArgs {
     /// Fail when the solver has taken this many steps (a budget that bounds any run).
     #[arg(long = "max-steps")]
     max_steps: Option<u64>,
+    /// Fail when the run would record more rows than this (default 10^6).
+    #[arg(long = "max-rows")]
+    max_rows: Option<u64>,
     /// Print run statistics (steps, evaluations, wall time of compile and simulate) to stderr;
     /// with --family, one report per run.
     #[arg(long)]
@@ -156,7 +159,11 @@ fn main() -> ExitCode {
         Err(_) if stdout::closed() => ExitCode::SUCCESS,
         Err(message) => {
             // Not eprintln!: a closed stderr must not turn a clean stop into a panic.
-            blocksim_hw::console::line(&format!("error: {message}"));
+            // Messages quote user text: never raw control characters or whole files.
+            blocksim_hw::console::line(&format!(
+                "error: {}",
+                blocksim_engine::error::printable(&message)
+            ));
             // A run stopped by a signal ends as a shell expects: 128 + the signal's number.
             match blocksim_hw::stop_exit_code() {
                 Some(code) => ExitCode::from(code),
@@ -185,7 +192,17 @@ fn run(args: RunArgs) -> Result<(), String> {
             &args.file,
             &overrides,
             &registry(),
-            &|spec| rig.apply(spec),
+            &|spec| {
+                rig.apply(spec);
+                // The budgets as if the file said so: the checks at compile time see them.
+                use blocksim_engine::spec::Value;
+                if let Some(n) = args.max_steps {
+                    spec.simulation.max_steps = Some(Value::Number(n.max(1) as f64));
+                }
+                if let Some(n) = args.max_rows {
+                    spec.simulation.max_rows = Some(Value::Number(n.max(1) as f64));
+                }
+            },
         )
         .map_err(|e| e.to_string())?;
         // Neither --out nor --plot may be written over a file of the diagram or a run log.
@@ -339,8 +356,11 @@ fn run_options(
     if let Some(v) = args.output_step {
         options.output_step = Some(v);
     }
+    if let Some(v) = args.max_rows {
+        options.max_rows = v.max(1);
+    }
     if let Some(v) = args.max_steps {
-        options.max_steps = Some(v.max(1));
+        options.max_steps = v.max(1);
     }
     options
         .validate()

@@ -203,9 +203,9 @@ fn an_output_over_an_input_is_refused_and_the_input_kept() {
             SUB
         );
     }
-    // The other commands that write results refuse it too.
+    // The other commands that write results refuse it too. (`graph` is not among them: it
+    // refuses any extension but a figure's or DOT's first, so it cannot reach a .yaml input.)
     let others: &[&[&str]] = &[
-        &["graph", "top.yaml", "--out", "lib/gain.yaml"],
         &["linearize", "top.yaml", "--out", "top.yaml"],
         &[
             "sweep", "top.yaml", "--grid", "x=1:1:2", "--metric", "iae(c,c)", "--out", "top.yaml",

@@ -533,7 +533,7 @@ fn stats_with_plot_and_family() {
         assert!(
             err.lines().any(|l| l.starts_with(&format!("{run}: "))
                 && l.contains("accepted steps")
-                && l.ends_with(" 41 rows")),
+                && l.contains(" 41 rows")),
             "{err}"
         );
     }

@@ -260,7 +260,7 @@ fn shipped(name: &str) -> PathBuf {
 /// 0.01): `--set w_time=0.1 --set Td=0.7 --set Tm=0.7 --set di_time=0.8`. The reference
 /// model's image w_time + Tm is 0.7999999999999999, the disturbance step is at 0.8.
 ///
-/// Closed forms (tests/paper_fig03.rs, NOTES.md N1 and N2; nominal case Km = Ks, Tm = Td):
+/// Closed forms (tests/paper_fig03.rs, docs/paper.md, N1 and N2; nominal case Km = Ks, Tm = Td):
 /// * N1: d_f = Di (1 - (1 + t'/To) e^(-t'/To)), t' = t - di_time - Td, whatever w does, until
 ///   the output disturbance at do_time = 20 (which d_f sees at once);
 /// * N2: until the disturbance reaches y at di_time + Td = 1.5,
