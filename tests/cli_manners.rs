@@ -43,10 +43,10 @@ fn first_line_then_close(args: &[&str]) -> (Option<i32>, String, String) {
 fn run_into_a_closed_pipe_exits_quietly_with_zero() {
     let dir = scratch("run");
     let file = dir.join("long.yaml");
-    // 2e6 rows of about 40 bytes: 80 MB, if it were all written.
+    // 5e5 rows of about 40 bytes: 20 MB, if it were all written (within the default row budget).
     std::fs::write(
         &file,
-        "name: long\nsimulation: {stop: 2000, output_step: 0.001}\nblocks:\n  w: {type: sine, amplitude: 1, frequency: 1}\n  y: {type: integrator, in: [w]}\nrecord: [w, y]\n",
+        "name: long\nsimulation: {stop: 500, output_step: 0.001}\nblocks:\n  w: {type: sine, amplitude: 1, frequency: 1}\n  y: {type: integrator, in: [w]}\nrecord: [w, y]\n",
     )
     .unwrap();
     let (code, line, err) = first_line_then_close(&["run", file.to_str().unwrap()]);

@@ -467,7 +467,7 @@ impl Recorder for PulseCheck {
 /// were dropped silently.
 #[test]
 fn million_edge_pulse_through_two_delays() {
-    let yaml = "simulation: {stop: 1e6}\nblocks:\n  p: {type: pulse, period: 2}\n  \
+    let yaml = "simulation: {stop: 1e6, max_rows: 1e7}\nblocks:\n  p: {type: pulse, period: 2}\n  \
         d1: {type: transport_delay, delay: 0.3, in: [p]}\n  \
         d2: {type: transport_delay, delay: 0.5, in: [d1]}\n  \
         x: {type: integrator, in: [d2]}\nrecord: [d2, x]\n";
