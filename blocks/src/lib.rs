@@ -24,6 +24,8 @@
 //! * [`continuous`] — `integrator`, `integrator_limited`, `transfer_fcn`, `state_space`,
 //!   `transport_delay`;
 //! * [`nonlinear`] — `saturation`, `saturation_dynamic`;
+//! * [`discontinuities`] — `dead_zone`, `relay`, `quantizer`, `coulomb_viscous_friction`;
+//! * [`routing`] — `switch`;
 //! * [`discrete`] — `zero_order_hold`;
 //! * [`structural`] — `inport`, `outport` (subsystem markers the loader resolves into wires).
 //!
@@ -42,9 +44,11 @@
 use blocksim_engine::registry::Registry;
 
 pub mod continuous;
+pub mod discontinuities;
 pub mod discrete;
 pub mod math;
 pub mod nonlinear;
+pub mod routing;
 pub mod sources;
 pub mod structural;
 mod util;
@@ -55,6 +59,8 @@ pub fn register_standard(registry: &mut Registry) {
     math::register(registry);
     continuous::register(registry);
     nonlinear::register(registry);
+    discontinuities::register(registry);
+    routing::register(registry);
     discrete::register(registry);
     structural::register(registry);
 }

@@ -10,7 +10,7 @@ use blocksim_engine::block::{Block, TransportDelay};
 use blocksim_engine::spec::Value;
 use common::*;
 
-const NAMES: [&str; 23] = [
+const NAMES: [&str; 28] = [
     "constant",
     "step",
     "ramp",
@@ -31,6 +31,11 @@ const NAMES: [&str; 23] = [
     "transport_delay",
     "saturation",
     "saturation_dynamic",
+    "dead_zone",
+    "relay",
+    "quantizer",
+    "coulomb_viscous_friction",
+    "switch",
     "zero_order_hold",
     "inport",
     "outport",
