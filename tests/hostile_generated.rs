@@ -79,6 +79,15 @@ fn template(kind: &str) -> (&'static [(&'static str, &'static str)], usize) {
         "saturation" => (&[("lower", "-1"), ("upper", "1")], 1),
         "saturation_dynamic" | "switch" => (&[], 3),
         "relay" => (&[("on_point", "0.5"), ("off_point", "-0.5")], 1),
+        "lookup_1d" => (&[("breakpoints", "[0, 1]"), ("table", "[0, 2]")], 1),
+        "lookup_2d" => (
+            &[
+                ("row_breakpoints", "[0, 1]"),
+                ("column_breakpoints", "[0, 1]"),
+                ("table", "[[0, 1], [2, 3]]"),
+            ],
+            2,
+        ),
         "zero_order_hold" => (&[("sample_time", "0.1")], 1),
         "subsystem" => (&[("file", "sub0.yaml")], 1),
         "step" | "ramp" | "sine" | "clock" | "inport" => (&[], 0),

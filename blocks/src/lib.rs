@@ -26,6 +26,7 @@
 //! * [`nonlinear`] — `saturation`, `saturation_dynamic`;
 //! * [`discontinuities`] — `dead_zone`, `relay`, `quantizer`, `coulomb_viscous_friction`;
 //! * [`routing`] — `switch`;
+//! * [`lookup`] — `lookup_1d`, `lookup_2d`;
 //! * [`discrete`] — `zero_order_hold`;
 //! * [`structural`] — `inport`, `outport` (subsystem markers the loader resolves into wires).
 //!
@@ -46,6 +47,7 @@ use blocksim_engine::registry::Registry;
 pub mod continuous;
 pub mod discontinuities;
 pub mod discrete;
+pub mod lookup;
 pub mod math;
 pub mod nonlinear;
 pub mod routing;
@@ -61,6 +63,7 @@ pub fn register_standard(registry: &mut Registry) {
     nonlinear::register(registry);
     discontinuities::register(registry);
     routing::register(registry);
+    lookup::register(registry);
     discrete::register(registry);
     structural::register(registry);
 }

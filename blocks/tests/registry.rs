@@ -10,7 +10,7 @@ use blocksim_engine::block::{Block, TransportDelay};
 use blocksim_engine::spec::Value;
 use common::*;
 
-const NAMES: [&str; 28] = [
+const NAMES: [&str; 30] = [
     "constant",
     "step",
     "ramp",
@@ -36,6 +36,8 @@ const NAMES: [&str; 28] = [
     "quantizer",
     "coulomb_viscous_friction",
     "switch",
+    "lookup_1d",
+    "lookup_2d",
     "zero_order_hold",
     "inport",
     "outport",
@@ -90,6 +92,15 @@ fn minimal(ty: &str) -> Vec<(&'static str, Value)> {
             ("c", rows(&[&[1.0]])),
         ],
         "transport_delay" => vec![("delay", n(0.5))],
+        "lookup_1d" => vec![
+            ("breakpoints", list(&[0.0, 1.0])),
+            ("table", list(&[1.0, 3.0])),
+        ],
+        "lookup_2d" => vec![
+            ("row_breakpoints", list(&[0.0, 1.0])),
+            ("column_breakpoints", list(&[0.0, 1.0])),
+            ("table", rows(&[&[0.0, 1.0], &[2.0, 3.0]])),
+        ],
         _ => vec![],
     }
 }

@@ -232,3 +232,35 @@ pub fn drive(
     }
     (out, events)
 }
+
+/// Every event of `events` is within 1e-9 of one of `expected`, and every expected time has an
+/// event.
+pub fn assert_events(events: &[f64], expected: &[f64]) {
+    for &e in expected {
+        assert!(
+            events.iter().any(|t| (t - e).abs() < 1e-9),
+            "no event near {e}: {events:?}"
+        );
+    }
+    for &t in events {
+        assert!(
+            expected.iter().any(|e| (t - e).abs() < 1e-9),
+            "unexpected event at {t}: expected {expected:?}"
+        );
+    }
+}
+
+/// The driven output equals `exact(t)` at every step end except within 1e-8 of a switching
+/// time (where the step ends a hair before or after it).
+pub fn assert_trace(trace: &[(f64, f64)], switches: &[f64], exact: &dyn Fn(f64) -> f64) {
+    for &(t, y) in trace {
+        if switches.iter().any(|s| (t - s).abs() < 1e-8) {
+            continue;
+        }
+        assert!(
+            (y - exact(t)).abs() < 1e-12,
+            "y({t}) = {y}, expected {}",
+            exact(t)
+        );
+    }
+}
