@@ -67,7 +67,7 @@ fn template(kind: &str) -> (&'static [(&'static str, &'static str)], usize) {
     match kind {
         "constant" => (&[("value", "1")], 0),
         "pulse" => (&[("period", "0.3")], 0),
-        "uniform_noise" => (&[("sample_time", "0.1")], 0),
+        "uniform_noise" | "gaussian_noise" => (&[("sample_time", "0.1")], 0),
         "gain" => (&[("gain", "K")], 1),
         "sum" => (&[("signs", "\"+-\"")], 2),
         "product" => (&[("ops", "\"**\"")], 2),
@@ -90,7 +90,7 @@ fn template(kind: &str) -> (&'static [(&'static str, &'static str)], usize) {
         ),
         "zero_order_hold" => (&[("sample_time", "0.1")], 1),
         "subsystem" => (&[("file", "sub0.yaml")], 1),
-        "step" | "ramp" | "sine" | "clock" | "inport" => (&[], 0),
+        "step" | "ramp" | "sine" | "clock" | "chirp" | "inport" => (&[], 0),
         _ => (&[], 1),
     }
 }

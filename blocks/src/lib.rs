@@ -19,7 +19,8 @@
 //! [`ParamDoc`](blocksim_engine::registry::ParamDoc); that list *is* the validation of a
 //! block's fields) and its block structs:
 //!
-//! * [`sources`] — `constant`, `step`, `ramp`, `sine`, `pulse`, `clock`, `uniform_noise`;
+//! * [`sources`] — `constant`, `step`, `ramp`, `sine`, `pulse`, `clock`, `uniform_noise`,
+//!   `gaussian_noise`, `chirp`;
 //! * [`math`] — `gain`, `sum`, `product`, `abs`, `sign`, `min_max`;
 //! * [`continuous`] — `integrator`, `integrator_limited`, `transfer_fcn`, `state_space`,
 //!   `transport_delay`;

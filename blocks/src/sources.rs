@@ -1,5 +1,5 @@
 //! Sources: blocks with no inputs (`constant`, `step`, `ramp`, `sine`, `pulse`, `clock`,
-//! `uniform_noise`).
+//! `uniform_noise`, `gaussian_noise`, `chirp`).
 //!
 //! # Switching times use the mode mechanism
 //!
@@ -29,6 +29,8 @@ pub fn register(registry: &mut Registry) {
         &PULSE,
         &CLOCK,
         &UNIFORM_NOISE,
+        &GAUSSIAN_NOISE,
+        &CHIRP,
     ] {
         registry.register(*t);
     }
@@ -640,6 +642,248 @@ fn build_uniform_noise(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildErro
 }
 
 impl Block for UniformNoise {
+    fn ports(&self) -> Ports {
+        source_ports()
+    }
+    fn output(&self, _t: f64, _x: &[f64], _u: &[f64], y: &mut [f64]) {
+        y[0] = self.value;
+    }
+    fn sample_time(&self) -> Option<SampleTime> {
+        Some(SampleTime {
+            period: self.sample_time,
+            offset: 0.0,
+        })
+    }
+    fn update_discrete(
+        &mut self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+    ) -> Result<(), blocksim_engine::block::BlockError> {
+        self.value = self.draw();
+        Ok(())
+    }
+    fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
+        Some(source_model())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// chirp
+
+pub static CHIRP: BlockType = BlockType {
+    name: "chirp",
+    summary: "Linear chirp, as Simulink's Chirp Signal (with an amplitude): y = amplitude sin(2π (f0 t + (f1 - f0) t² / (2 t1))), the frequency f0 at t = 0 and f1 at t = t1 (simulation time), changing at the same rate after t1.",
+    inputs: "none",
+    outputs: "y",
+    params: &[
+        ParamDoc {
+            name: "amplitude",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "Amplitude, finite.",
+        },
+        ParamDoc {
+            name: "f0",
+            kind: ParamKind::Number,
+            default: Some("0.1"),
+            doc: "Frequency at t = 0, in Hz, finite (Simulink's default).",
+        },
+        ParamDoc {
+            name: "f1",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "Frequency at t = t1, in Hz, finite.",
+        },
+        ParamDoc {
+            name: "t1",
+            kind: ParamKind::Number,
+            default: Some("100"),
+            doc: "Target time, > 0 and finite.",
+        },
+    ],
+    build: build_chirp,
+};
+
+/// `chirp`: phase `2π (f0 t + (f1 - f0) t² / (2 t1))`, so the instantaneous frequency
+/// (phase rate / 2π) is `f0 + (f1 - f0) t / t1`.
+#[derive(Clone, Debug)]
+pub struct Chirp {
+    pub amplitude: f64,
+    pub f0: f64,
+    pub f1: f64,
+    pub t1: f64,
+}
+
+impl Chirp {
+    /// The instantaneous frequency at `t`, in Hz.
+    pub fn frequency(&self, t: f64) -> f64 {
+        self.f0 + (self.f1 - self.f0) * t / self.t1
+    }
+}
+
+fn build_chirp(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(Chirp {
+        amplitude: args.finite_or("amplitude", 1.0)?,
+        f0: args.finite_or("f0", 0.1)?,
+        f1: args.finite_or("f1", 1.0)?,
+        t1: positive("t1", args.number_or("t1", 100.0)?)?,
+    }))
+}
+
+impl Block for Chirp {
+    fn ports(&self) -> Ports {
+        source_ports()
+    }
+    fn output(&self, t: f64, _x: &[f64], _u: &[f64], y: &mut [f64]) {
+        let cycles = self.f0 * t + (self.f1 - self.f0) * t * t / (2.0 * self.t1);
+        y[0] = self.amplitude * (2.0 * std::f64::consts::PI * cycles).sin();
+    }
+    fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
+        Some(source_model())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// gaussian_noise
+
+pub static GAUSSIAN_NOISE: BlockType = BlockType {
+    name: "gaussian_noise",
+    summary: "Normally distributed random numbers, as Simulink's Random Number: a new one at every sample hit, held in between (deterministic: SplitMix64 and the polar method with a hand-written logarithm, the same sequence on every platform).",
+    inputs: "none",
+    outputs: "y",
+    params: &[
+        ParamDoc {
+            name: "mean",
+            kind: ParamKind::Number,
+            default: Some("0"),
+            doc: "Mean, finite.",
+        },
+        ParamDoc {
+            name: "variance",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "Variance, >= 0 and finite (the standard deviation is its square root).",
+        },
+        ParamDoc {
+            name: "seed",
+            kind: ParamKind::Number,
+            default: Some("0"),
+            doc: "Seed, an integer from 0 to 2^53: the same seed gives the same sequence on every platform (not Simulink's sequence for that seed).",
+        },
+        ParamDoc {
+            name: "sample_time",
+            kind: ParamKind::Number,
+            default: None,
+            doc: "Time between draws, > 0; draws at start + k sample_time, as uniform_noise.",
+        },
+    ],
+    build: build_gaussian_noise,
+};
+
+/// Natural logarithm of a positive, finite, normal `x`, from IEEE basic operations only
+/// (no platform `libm`), so that the noise sequence is bit-identical everywhere:
+/// `x = m 2^k` with `m` in `[√½, √2)`, `ln x = k ln 2 + 2 atanh(s)`, `s = (m - 1)/(m + 1)`,
+/// `|s| < 0.1716`, and the odd series of atanh to `s^23` (the next term is below 1e-19 of
+/// the sum). `ln 2` is split in two so `k ln 2` carries no rounding of its own.
+pub fn portable_ln(x: f64) -> f64 {
+    // fdlibm's split: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact for |k| < 2^11.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    let bits = x.to_bits();
+    let mut k = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    if m > std::f64::consts::SQRT_2 {
+        m *= 0.5;
+        k += 1;
+    }
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    // Horner on 1 + s²/3 + s⁴/5 + ... + s²²/23.
+    let mut series = 1.0 / 23.0;
+    for odd in (1..=21).rev().step_by(2) {
+        series = series * s2 + 1.0 / odd as f64;
+    }
+    let kf = k as f64;
+    kf * LN2_HI + (2.0 * s * series + kf * LN2_LO)
+}
+
+/// Held Gaussian noise. Draws come in pairs from Marsaglia's polar method: `u, v` uniform in
+/// `(-1, 1)` from SplitMix64 until `0 < s = u² + v² < 1`, then `u √(-2 ln s / s)` and
+/// `v √(-2 ln s / s)` are independent standard normals (square root is exactly rounded in
+/// IEEE arithmetic; the logarithm is [`portable_ln`]). As in `uniform_noise`, the value before
+/// the first sample hit is already a draw.
+#[derive(Clone, Debug)]
+pub struct GaussianNoise {
+    pub mean: f64,
+    pub variance: f64,
+    pub sample_time: f64,
+    rng: SplitMix64,
+    /// The second normal of the last pair, not used yet.
+    spare: Option<f64>,
+    value: f64,
+}
+
+impl GaussianNoise {
+    /// Checks `variance >= 0` and `sample_time > 0`.
+    pub fn new(
+        mean: f64,
+        variance: f64,
+        seed: u64,
+        sample_time: f64,
+    ) -> Result<GaussianNoise, BuildError> {
+        non_negative("variance", variance)?;
+        positive("sample_time", sample_time)?;
+        let mut noise = GaussianNoise {
+            mean,
+            variance,
+            sample_time,
+            rng: SplitMix64::new(seed),
+            spare: None,
+            value: 0.0,
+        };
+        noise.value = noise.draw();
+        Ok(noise)
+    }
+
+    /// The next standard normal.
+    pub fn standard_normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        loop {
+            let u = 2.0 * self.rng.next_f64() - 1.0;
+            let v = 2.0 * self.rng.next_f64() - 1.0;
+            let s = u * u + v * v;
+            if s > 0.0 && s < 1.0 {
+                let f = (-2.0 * portable_ln(s) / s).sqrt();
+                self.spare = Some(v * f);
+                return u * f;
+            }
+        }
+    }
+
+    fn draw(&mut self) -> f64 {
+        self.mean + self.variance.sqrt() * self.standard_normal()
+    }
+
+    /// The value held now.
+    pub fn value(&self) -> f64 {
+        self.value
+    }
+}
+
+fn build_gaussian_noise(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
+    let seed = integer("seed", args.number_or("seed", 0.0)?, 0, 1u64 << 53)?;
+    Ok(Box::new(GaussianNoise::new(
+        args.finite_or("mean", 0.0)?,
+        args.number_or("variance", 1.0)?,
+        seed,
+        args.number("sample_time")?,
+    )?))
+}
+
+impl Block for GaussianNoise {
     fn ports(&self) -> Ports {
         source_ports()
     }

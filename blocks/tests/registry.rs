@@ -10,7 +10,7 @@ use blocksim_engine::block::{Block, TransportDelay};
 use blocksim_engine::spec::Value;
 use common::*;
 
-const NAMES: [&str; 30] = [
+const NAMES: [&str; 32] = [
     "constant",
     "step",
     "ramp",
@@ -18,6 +18,8 @@ const NAMES: [&str; 30] = [
     "pulse",
     "clock",
     "uniform_noise",
+    "gaussian_noise",
+    "chirp",
     "gain",
     "sum",
     "product",
@@ -81,7 +83,7 @@ fn minimal(ty: &str) -> Vec<(&'static str, Value)> {
     match ty {
         "constant" => vec![("value", n(2.0))],
         "pulse" => vec![("period", n(1.0))],
-        "uniform_noise" | "zero_order_hold" => vec![("sample_time", n(0.1))],
+        "uniform_noise" | "gaussian_noise" | "zero_order_hold" => vec![("sample_time", n(0.1))],
         "gain" => vec![("gain", n(3.0))],
         "min_max" => vec![("function", s("max"))],
         "integrator_limited" | "saturation" => vec![("lower", n(-1.0)), ("upper", n(1.0))],
