@@ -28,6 +28,7 @@
 //! * [`discontinuities`] — `dead_zone`, `relay`, `quantizer`, `coulomb_viscous_friction`;
 //! * [`routing`] — `switch`;
 //! * [`lookup`] — `lookup_1d`, `lookup_2d`;
+//! * [`fcn`] — `fcn` (an expression of the inputs);
 //! * [`discrete`] — `zero_order_hold`;
 //! * [`structural`] — `inport`, `outport` (subsystem markers the loader resolves into wires).
 //!
@@ -48,6 +49,7 @@ use blocksim_engine::registry::Registry;
 pub mod continuous;
 pub mod discontinuities;
 pub mod discrete;
+pub mod fcn;
 pub mod lookup;
 pub mod math;
 pub mod nonlinear;
@@ -65,6 +67,7 @@ pub fn register_standard(registry: &mut Registry) {
     discontinuities::register(registry);
     routing::register(registry);
     lookup::register(registry);
+    fcn::register(registry);
     discrete::register(registry);
     structural::register(registry);
 }

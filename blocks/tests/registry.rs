@@ -10,7 +10,7 @@ use blocksim_engine::block::{Block, TransportDelay};
 use blocksim_engine::spec::Value;
 use common::*;
 
-const NAMES: [&str; 32] = [
+const NAMES: [&str; 33] = [
     "constant",
     "step",
     "ramp",
@@ -40,6 +40,7 @@ const NAMES: [&str; 32] = [
     "switch",
     "lookup_1d",
     "lookup_2d",
+    "fcn",
     "zero_order_hold",
     "inport",
     "outport",
@@ -94,6 +95,7 @@ fn minimal(ty: &str) -> Vec<(&'static str, Value)> {
             ("c", rows(&[&[1.0]])),
         ],
         "transport_delay" => vec![("delay", n(0.5))],
+        "fcn" => vec![("expr", s("2*u1"))],
         "lookup_1d" => vec![
             ("breakpoints", list(&[0.0, 1.0])),
             ("table", list(&[1.0, 3.0])),

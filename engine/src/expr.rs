@@ -173,6 +173,19 @@ pub static BUILTINS: &[Builtin] = &[
         f: |a| a[0].abs(),
     },
     Builtin {
+        name: "sign",
+        arity: Arity::Exactly(1),
+        f: |a| {
+            if a[0] > 0.0 {
+                1.0
+            } else if a[0] < 0.0 {
+                -1.0
+            } else {
+                a[0] // 0, -0 or NaN
+            }
+        },
+    },
+    Builtin {
         name: "min",
         arity: Arity::AtLeast(2),
         f: |a| a.iter().copied().fold(f64::INFINITY, f64::min),

@@ -1,5 +1,6 @@
-//! The discontinuity blocks inside a running diagram: a relay with hysteresis closing a loop
-//! around an integrator (a relay oscillator, whose closed form is a triangle wave).
+//! Library blocks inside running diagrams, against closed forms: a relay with hysteresis
+//! closing a loop around an integrator (a relay oscillator: a triangle wave), and an `fcn`
+//! with a parameter and a `min` corner in a loop.
 
 mod support;
 
@@ -37,4 +38,30 @@ fn relay_oscillator_is_a_triangle_wave() {
         assert!(nearest < 1e-10, "corner {corner} not located: {nearest}");
     }
     assert_eq!(stats.events, 20, "one event per switch, no others");
+}
+
+/// x' = fcn(x) = -a min(x, 0.5), x(0) = 1, a = 2: x = 1 - t until x = 0.5 at t = 0.5 (the
+/// `min` corner, a located event), then x = 0.5 exp(-2 (t - 0.5)).
+#[test]
+fn fcn_with_a_corner_in_a_loop() {
+    let (rec, stats) = run("params: {a: 2}\n\
+         simulation: {stop: 3, rtol: 1e-10, atol: 1e-12}\n\
+         blocks:\n  f: {type: fcn, expr: \"-a*min(u1, 0.5)\", in: [x]}\n  \
+         x: {type: integrator, initial: 1, in: [f]}\nrecord: [x]\n");
+    let exact = |t: f64| {
+        if t <= 0.5 {
+            1.0 - t
+        } else {
+            0.5 * (-2.0 * (t - 0.5)).exp()
+        }
+    };
+    let err = max_error(&rec, "x", 0.0, 3.0, exact);
+    assert!(err < 1e-9, "max error {err}");
+    let nearest = rec
+        .t
+        .iter()
+        .map(|t| (t - 0.5).abs())
+        .fold(f64::INFINITY, f64::min);
+    assert!(nearest < 1e-10, "corner not located: {nearest}");
+    assert_eq!(stats.events, 1);
 }
