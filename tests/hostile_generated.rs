@@ -79,6 +79,10 @@ fn template(kind: &str) -> (&'static [(&'static str, &'static str)], usize) {
         "saturation" => (&[("lower", "-1"), ("upper", "1")], 1),
         "saturation_dynamic" | "switch" => (&[], 3),
         "relay" => (&[("on_point", "0.5"), ("off_point", "-0.5")], 1),
+        "pid" => (
+            &[("dof", "2"), ("upper", "1"), ("anti_windup", "clamping")],
+            2,
+        ),
         "fcn" => (&[("expr", "\"u1 - abs(u2)\""), ("inputs", "2")], 2),
         "lookup_1d" => (&[("breakpoints", "[0, 1]"), ("table", "[0, 2]")], 1),
         "lookup_2d" => (

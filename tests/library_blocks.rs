@@ -1,6 +1,6 @@
 //! Library blocks inside running diagrams, against closed forms: a relay with hysteresis
-//! closing a loop around an integrator (a relay oscillator: a triangle wave), and an `fcn`
-//! with a parameter and a `min` corner in a loop.
+//! closing a loop around an integrator (a relay oscillator: a triangle wave), an `fcn`
+//! with a parameter and a `min` corner in a loop, and `pid`'s anti-windup methods.
 
 mod support;
 
@@ -64,4 +64,58 @@ fn fcn_with_a_corner_in_a_loop() {
         .fold(f64::INFINITY, f64::min);
     assert!(nearest < 1e-10, "corner not located: {nearest}");
     assert_eq!(stats.events, 1);
+}
+
+/// `pid` as a pure integrator (P = 0, I = 1) limited to [-10, 1], error 1 until t = 2 and -1
+/// after (a step: a breakpoint).
+/// * none: x_i = t winds up to 2; the output is 1 until x_i = 2 - (t - 2) drops to 1 at t = 3;
+/// * clamping: x_i stops at 1 (t = 1) and follows 1 - (t - 2) as soon as the error turns;
+/// * back_calculation (kb = 2): from t = 1, x_i' = 1 + 2 (1 - x_i), so
+///   x_i = 1.5 - 0.5 e^(-2 (t - 1)), x2 = 1.5 - 0.5 e^(-2) at t = 2; then x_i' = -1 + 2 (1 - x_i)
+///   while saturated: x_i = 0.5 + (x2 - 0.5) e^(-2 (t - 2)), which reaches 1 at
+///   t_out = 2 + ln(2 (x2 - 0.5))/2; after it the output is 1 - (t - t_out).
+#[test]
+fn pid_anti_windup_methods() {
+    let x2 = 1.5 - 0.5 * (-2.0f64).exp();
+    let t_out = 2.0 + (2.0 * (x2 - 0.5)).ln() / 2.0;
+    let cases: [(&str, f64, Box<dyn Fn(f64) -> f64>); 3] = [
+        (
+            "anti_windup: none",
+            3.0,
+            Box::new(|t: f64| if t <= 3.0 { t.min(1.0) } else { 4.0 - t }),
+        ),
+        (
+            "anti_windup: clamping",
+            2.0,
+            Box::new(|t: f64| if t <= 2.0 { t.min(1.0) } else { 3.0 - t }),
+        ),
+        (
+            "anti_windup: back_calculation, kb: 2",
+            t_out,
+            Box::new(move |t: f64| {
+                if t <= t_out {
+                    t.min(1.0)
+                } else {
+                    1.0 - (t - t_out)
+                }
+            }),
+        ),
+    ];
+    for (aw, corner, exact) in cases {
+        let (rec, _) = run(&format!(
+            "simulation: {{stop: 4, rtol: 1e-10, atol: 1e-12}}\n\
+             blocks:\n  e: {{type: step, time: 2, initial: 1, final: -1}}\n  \
+             c: {{type: pid, p: 0, i: 1, upper: 1, lower: -10, {aw}, in: [e]}}\nrecord: [c]\n"
+        ));
+        let err = max_error(&rec, "c", 0.0, 4.0, &*exact);
+        assert!(err < 1e-9, "{aw}: max error {err}");
+        for t_c in [1.0, corner] {
+            let nearest = rec
+                .t
+                .iter()
+                .map(|t| (t - t_c).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-10, "{aw}: corner {t_c} not located: {nearest}");
+        }
+    }
 }

@@ -29,6 +29,7 @@
 //! * [`routing`] — `switch`;
 //! * [`lookup`] — `lookup_1d`, `lookup_2d`;
 //! * [`fcn`] — `fcn` (an expression of the inputs);
+//! * [`pid`] — `pid` (continuous, 1DOF or 2DOF);
 //! * [`discrete`] — `zero_order_hold`;
 //! * [`structural`] — `inport`, `outport` (subsystem markers the loader resolves into wires).
 //!
@@ -53,6 +54,7 @@ pub mod fcn;
 pub mod lookup;
 pub mod math;
 pub mod nonlinear;
+pub mod pid;
 pub mod routing;
 pub mod sources;
 pub mod structural;
@@ -68,6 +70,7 @@ pub fn register_standard(registry: &mut Registry) {
     routing::register(registry);
     lookup::register(registry);
     fcn::register(registry);
+    pid::register(registry);
     discrete::register(registry);
     structural::register(registry);
 }

@@ -10,7 +10,7 @@ use blocksim_engine::block::{Block, TransportDelay};
 use blocksim_engine::spec::Value;
 use common::*;
 
-const NAMES: [&str; 33] = [
+const NAMES: [&str; 34] = [
     "constant",
     "step",
     "ramp",
@@ -41,6 +41,7 @@ const NAMES: [&str; 33] = [
     "lookup_1d",
     "lookup_2d",
     "fcn",
+    "pid",
     "zero_order_hold",
     "inport",
     "outport",

@@ -1,0 +1,430 @@
+//! `pid`: Simulink's continuous PID Controller and PID Controller (2DOF).
+//!
+//! Parallel form, with the setpoint weights `b` (proportional) and `c` (derivative) of the
+//! 2DOF block:
+//!
+//! ```text
+//! v = P (b r - y) + I/s (r - y) + D N s/(s + N) (c r - y)        (ideal: P, P I, P D)
+//! u = min(max(v, lower), upper)
+//! ```
+//!
+//! With `dof: 1` the single input `u` is the error (r - y with b = c = 1). States: the
+//! integrator `x_i` (its output) and the derivative filter `x_f`, with
+//! `D N s/(s + N) e = D N (e - x_f)`, `x_f' = N (e - x_f)`, both starting at 0 as Simulink's
+//! defaults. The saturation is a mode like `saturation`'s (zero crossings `v - upper`,
+//! `v - lower`, exact ties). Anti-windup, as Simulink's:
+//! * `clamping`: the integrator stops while the output is saturated and the integrator input
+//!   drives further into the limit; the integrator input is a third zero-crossing function, so
+//!   both the start and the end of clamping are located;
+//! * `back_calculation`: `x_i' = I e + kb (u - v)`, smooth in each saturation mode.
+
+use blocksim_engine::block::{Block, LinearModel, Ports};
+use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
+
+use crate::nonlinear::SatMode;
+use crate::util::{integer, ordered_limits};
+
+/// Register `pid`.
+pub fn register(registry: &mut Registry) {
+    registry.register(PID);
+}
+
+pub static PID: BlockType = BlockType {
+    name: "pid",
+    summary: "Continuous PID controller, as Simulink's PID Controller (dof: 1, input u = error) or PID Controller (2DOF) (dof: 2, inputs r, y): P (b r - y) + I/s (r - y) + D N s/(s + N) (c r - y), saturated to [lower, upper] with anti-windup.",
+    inputs: "u (dof: 1, the error) or r, y (dof: 2, setpoint and measurement)",
+    outputs: "y",
+    params: &[
+        ParamDoc {
+            name: "dof",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "1 (one input, the error) or 2 (inputs r and y, setpoint weights b and c).",
+        },
+        ParamDoc {
+            name: "form",
+            kind: ParamKind::Text,
+            default: Some("parallel"),
+            doc: "\"parallel\" (P + I/s + D N s/(s+N)) or \"ideal\" (P (1 + I/s + D N s/(s+N))).",
+        },
+        ParamDoc {
+            name: "p",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "Proportional gain P, finite.",
+        },
+        ParamDoc {
+            name: "i",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "Integral gain I, finite.",
+        },
+        ParamDoc {
+            name: "d",
+            kind: ParamKind::Number,
+            default: Some("0"),
+            doc: "Derivative gain D, finite.",
+        },
+        ParamDoc {
+            name: "n",
+            kind: ParamKind::Number,
+            default: Some("100"),
+            doc: "Derivative filter coefficient N, > 0 and finite (the filter's pole is at -N).",
+        },
+        ParamDoc {
+            name: "b",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "Setpoint weight of the proportional term (dof: 2 only), finite.",
+        },
+        ParamDoc {
+            name: "c",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "Setpoint weight of the derivative term (dof: 2 only), finite.",
+        },
+        ParamDoc {
+            name: "upper",
+            kind: ParamKind::Number,
+            default: Some(".inf"),
+            doc: "Upper output limit (.inf: none), >= `lower`.",
+        },
+        ParamDoc {
+            name: "lower",
+            kind: ParamKind::Number,
+            default: Some("-.inf"),
+            doc: "Lower output limit (-.inf: none).",
+        },
+        ParamDoc {
+            name: "anti_windup",
+            kind: ParamKind::Text,
+            default: Some("none"),
+            doc: "\"none\", \"clamping\" or \"back_calculation\" (with `kb`); only matters with a limit.",
+        },
+        ParamDoc {
+            name: "kb",
+            kind: ParamKind::Number,
+            default: Some("1"),
+            doc: "Back-calculation gain, >= 0 and finite (anti_windup: back_calculation only).",
+        },
+    ],
+    build: build_pid,
+};
+
+/// Anti-windup method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AntiWindup {
+    None,
+    Clamping,
+    BackCalculation(f64),
+}
+
+/// `pid`.
+#[derive(Clone, Debug)]
+pub struct Pid {
+    two_dof: bool,
+    /// Effective parallel gains (the ideal form's P I and P D already multiplied).
+    p: f64,
+    i: f64,
+    d: f64,
+    n: f64,
+    b: f64,
+    c: f64,
+    lower: f64,
+    upper: f64,
+    anti_windup: AntiWindup,
+    mode: SatMode,
+    /// `v` exactly on a limit at the last event: output the exact clamp.
+    tie: bool,
+    /// Clamping anti-windup holds the integrator.
+    clamped: bool,
+    /// The integrator input was exactly 0 while saturated: decide clamping from it live.
+    clamp_tie: bool,
+}
+
+const XI: usize = 0;
+const XF: usize = 1;
+
+impl Pid {
+    /// The errors `(e_p, e_i, e_d)` of the three terms.
+    fn errors(&self, u: &[f64]) -> (f64, f64, f64) {
+        if self.two_dof {
+            let (r, y) = (u[0], u[1]);
+            (self.b * r - y, r - y, self.c * r - y)
+        } else {
+            (u[0], u[0], u[0])
+        }
+    }
+
+    /// The unsaturated output `v`.
+    fn unsaturated(&self, x: &[f64], u: &[f64]) -> f64 {
+        let (ep, _, ed) = self.errors(u);
+        self.p * ep + x[XI] + self.d * self.n * (ed - x[XF])
+    }
+
+    fn saturate(&self, v: f64, mode: SatMode) -> f64 {
+        match mode {
+            SatMode::Lower => self.lower,
+            SatMode::Linear => v,
+            SatMode::Upper => self.upper,
+        }
+    }
+
+    fn mode_of(&self, v: f64) -> SatMode {
+        if v > self.upper {
+            SatMode::Upper
+        } else if v < self.lower {
+            SatMode::Lower
+        } else {
+            SatMode::Linear
+        }
+    }
+
+    /// Does clamping hold the integrator in `mode` with integrator input `q`?
+    fn holds(&self, mode: SatMode, q: f64) -> bool {
+        self.anti_windup == AntiWindup::Clamping
+            && match mode {
+                SatMode::Upper => q > 0.0,
+                SatMode::Lower => q < 0.0,
+                SatMode::Linear => false,
+            }
+    }
+
+    /// The current saturation mode.
+    pub fn mode(&self) -> SatMode {
+        self.mode
+    }
+
+    /// Is the integrator held by clamping?
+    pub fn clamped(&self) -> bool {
+        self.clamped
+    }
+}
+
+fn build_pid(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
+    let dof = integer("dof", args.number_or("dof", 1.0)?, 1, 2)?;
+    let two_dof = dof == 2;
+    if !two_dof {
+        for w in ["b", "c"] {
+            if args.has(w) {
+                return Err(BuildError::param(
+                    w,
+                    format!("`{w}` is a setpoint weight of the 2DOF controller: set `dof: 2` (inputs r, y) to use it"),
+                ));
+            }
+        }
+    }
+    let ideal = match args.text("form")?.unwrap_or("parallel") {
+        "parallel" => false,
+        "ideal" => true,
+        other => {
+            return Err(BuildError::param(
+                "form",
+                format!("`form` must be \"parallel\" or \"ideal\", got \"{other}\""),
+            ))
+        }
+    };
+    let p = args.finite_or("p", 1.0)?;
+    let i = args.finite_or("i", 1.0)?;
+    let d = args.finite_or("d", 0.0)?;
+    let n = args.finite_or("n", 100.0)?;
+    if n <= 0.0 {
+        return Err(BuildError::param(
+            "n",
+            format!("`n` must be > 0 and finite, got {n}"),
+        ));
+    }
+    let upper = args.number_or("upper", f64::INFINITY)?;
+    let lower = args.number_or("lower", f64::NEG_INFINITY)?;
+    if upper.is_nan() || upper == f64::NEG_INFINITY {
+        return Err(BuildError::param(
+            "upper",
+            format!("`upper` must be a number above -inf, got {upper}"),
+        ));
+    }
+    if lower.is_nan() || lower == f64::INFINITY {
+        return Err(BuildError::param(
+            "lower",
+            format!("`lower` must be a number below inf, got {lower}"),
+        ));
+    }
+    ordered_limits(lower, upper)?;
+    let anti_windup = match args.text("anti_windup")?.unwrap_or("none") {
+        "none" => AntiWindup::None,
+        "clamping" => AntiWindup::Clamping,
+        "back_calculation" => {
+            let kb = args.finite_or("kb", 1.0)?;
+            if kb < 0.0 {
+                return Err(BuildError::param(
+                    "kb",
+                    format!("`kb` must be >= 0 and finite, got {kb}"),
+                ));
+            }
+            AntiWindup::BackCalculation(kb)
+        }
+        other => {
+            return Err(BuildError::param(
+                "anti_windup",
+                format!("`anti_windup` must be \"none\", \"clamping\" or \"back_calculation\", got \"{other}\""),
+            ))
+        }
+    };
+    if args.has("kb") && !matches!(anti_windup, AntiWindup::BackCalculation(_)) {
+        return Err(BuildError::param(
+            "kb",
+            "`kb` is the back-calculation gain: set `anti_windup: back_calculation` to use it",
+        ));
+    }
+    let scale = if ideal { p } else { 1.0 };
+    Ok(Box::new(Pid {
+        two_dof,
+        p,
+        i: i * scale,
+        d: d * scale,
+        n,
+        b: if two_dof {
+            args.finite_or("b", 1.0)?
+        } else {
+            1.0
+        },
+        c: if two_dof {
+            args.finite_or("c", 1.0)?
+        } else {
+            1.0
+        },
+        lower,
+        upper,
+        anti_windup,
+        mode: SatMode::Linear,
+        tie: false,
+        clamped: false,
+        clamp_tie: false,
+    }))
+}
+
+impl Block for Pid {
+    fn ports(&self) -> Ports {
+        let inputs: &[&str] = if self.two_dof { &["r", "y"] } else { &["u"] };
+        Ports::new(inputs, &["y"])
+            .with_states(2)
+            .with_zero_crossings(3)
+    }
+    fn output(&self, _t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+        let v = self.unsaturated(x, u);
+        y[0] = if self.tie {
+            v.max(self.lower).min(self.upper)
+        } else {
+            self.saturate(v, self.mode)
+        };
+    }
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        let (_, ei, ed) = self.errors(u);
+        let q = self.i * ei;
+        dx[XF] = self.n * (ed - x[XF]);
+        dx[XI] = match self.anti_windup {
+            AntiWindup::None => q,
+            AntiWindup::Clamping => {
+                let held = if self.clamp_tie {
+                    self.holds(self.mode, q)
+                } else {
+                    self.clamped
+                };
+                if held {
+                    0.0
+                } else {
+                    q
+                }
+            }
+            AntiWindup::BackCalculation(kb) => {
+                let v = self.unsaturated(x, u);
+                let out = if self.tie {
+                    v.max(self.lower).min(self.upper)
+                } else {
+                    self.saturate(v, self.mode)
+                };
+                q + kb * (out - v)
+            }
+        };
+    }
+    fn zero_crossings(&self, _t: f64, x: &[f64], u: &[f64], z: &mut [f64]) {
+        let v = self.unsaturated(x, u);
+        z[0] = v - self.upper;
+        z[1] = v - self.lower;
+        // The integrator input matters only to clamping; elsewhere a constant (never crosses).
+        z[2] = if self.anti_windup == AntiWindup::Clamping {
+            self.i * self.errors(u).1
+        } else {
+            1.0
+        };
+    }
+    fn update_mode(&mut self, _t: f64, x: &mut [f64], u: &[f64]) -> bool {
+        let v = self.unsaturated(x, u);
+        let mode = self.mode_of(v);
+        let tie = v == self.upper || v == self.lower;
+        let q = self.i * self.errors(u).1;
+        let clamped = self.holds(mode, q);
+        let clamp_tie = self.anti_windup == AntiWindup::Clamping && q == 0.0;
+        let changed = mode != self.mode
+            || tie != self.tie
+            || clamped != self.clamped
+            || clamp_tie != self.clamp_tie;
+        self.mode = mode;
+        self.tie = tie;
+        self.clamped = clamped;
+        self.clamp_tie = clamp_tie;
+        changed
+    }
+    fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
+        // Input coefficients of the three errors: e = w_r r + w_y y.
+        let (wp, wi, wd): (Vec<f64>, Vec<f64>, Vec<f64>) = if self.two_dof {
+            (vec![self.b, -1.0], vec![1.0, -1.0], vec![self.c, -1.0])
+        } else {
+            (vec![1.0], vec![1.0], vec![1.0])
+        };
+        let m = wp.len();
+        let (dn, n) = (self.d * self.n, self.n);
+        // v = P e_p + x_i + D N (e_d - x_f): its row over [x_i, x_f] and over the inputs.
+        let v_x = [1.0, -dn];
+        let v_u: Vec<f64> = (0..m).map(|k| self.p * wp[k] + dn * wd[k]).collect();
+        let linear = self.mode == SatMode::Linear;
+        // Integrator row.
+        let (mut ai, mut bi): ([f64; 2], Vec<f64>) =
+            ([0.0, 0.0], wi.iter().map(|w| self.i * w).collect());
+        match self.anti_windup {
+            AntiWindup::Clamping if self.clamped => {
+                bi = vec![0.0; m];
+            }
+            AntiWindup::BackCalculation(kb) if !linear => {
+                // x_i' = I e_i + kb (limit - v).
+                ai = [-kb * v_x[0], -kb * v_x[1]];
+                for k in 0..m {
+                    bi[k] -= kb * v_u[k];
+                }
+            }
+            _ => {}
+        }
+        let a = vec![ai[0], ai[1], 0.0, -n];
+        let mut b = bi;
+        b.extend(wd.iter().map(|w| n * w));
+        let (c, d) = if linear {
+            (v_x.to_vec(), v_u)
+        } else {
+            (vec![0.0, 0.0], vec![0.0; m])
+        };
+        let mode = match (self.mode, self.clamped) {
+            (SatMode::Linear, _) => "linear",
+            (SatMode::Upper, true) => "at upper limit, integrator clamped",
+            (SatMode::Upper, false) => "at upper limit",
+            (SatMode::Lower, true) => "at lower limit, integrator clamped",
+            (SatMode::Lower, false) => "at lower limit",
+        };
+        Some(LinearModel {
+            a,
+            b,
+            c,
+            d,
+            mode: Some(mode.to_string()),
+            ..LinearModel::default()
+        })
+    }
+}
