@@ -78,7 +78,9 @@ fn fcn_with_a_corner_in_a_loop() {
 fn pid_anti_windup_methods() {
     let x2 = 1.5 - 0.5 * (-2.0f64).exp();
     let t_out = 2.0 + (2.0 * (x2 - 0.5)).ln() / 2.0;
-    let cases: [(&str, f64, Box<dyn Fn(f64) -> f64>); 3] = [
+    /// (the anti-windup fields, the time the output leaves the limit, the closed form)
+    type Case = (&'static str, f64, Box<dyn Fn(f64) -> f64>);
+    let cases: [Case; 3] = [
         (
             "anti_windup: none",
             3.0,
