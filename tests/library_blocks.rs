@@ -1,10 +1,11 @@
 //! Library blocks inside running diagrams, against closed forms: a relay with hysteresis
 //! closing a loop around an integrator (a relay oscillator: a triangle wave), an `fcn`
-//! with a parameter and a `min` corner in a loop, and `pid`'s anti-windup methods.
+//! with a parameter and a `min` corner in a loop, `pid`'s anti-windup methods, and
+//! `from_file` data integrated.
 
 mod support;
 
-use support::{max_error, run};
+use support::{compile_file_at, max_error, run};
 
 /// x' = -relay(x), relay on above 0.25, off below -0.25, values ±1, x(0) = 0. The relay starts
 /// off (x between the points): x' = 1 until x reaches 0.25 at t = 0.25, then x' = -1 until
@@ -119,5 +120,37 @@ fn pid_anti_windup_methods() {
                 .fold(f64::INFINITY, f64::min);
             assert!(nearest < 1e-10, "{aw}: corner {t_c} not located: {nearest}");
         }
+    }
+}
+
+/// A CSV next to the diagram, t = 0, 1, 3 and y = 0, 2, 1, linear and held after 3, into an
+/// integrator: x = t^2 on [0, 1], 1 + 2 (t - 1) - (t - 1)^2/4 on [1, 3] (x(3) = 4), then
+/// 4 + (t - 3). The data times are breakpoints: the corners are landed on.
+#[test]
+fn from_file_data_integrated() {
+    let dir = support::temp_dir();
+    std::fs::write(dir.join("data.csv"), "t,y\n0,0\n1,2\n3,1\n").unwrap();
+    let diagram = dir.join("d.yaml");
+    std::fs::write(
+        &diagram,
+        "simulation: {stop: 5, rtol: 1e-10, atol: 1e-12}\n\
+         blocks:\n  f: {type: from_file, file: data.csv}\n  x: {type: integrator, in: [f.y]}\n\
+         record: [f.y, x]\n",
+    )
+    .unwrap();
+    let (rec, _) = compile_file_at(&diagram);
+    let exact = |t: f64| {
+        if t <= 1.0 {
+            t * t
+        } else if t <= 3.0 {
+            1.0 + 2.0 * (t - 1.0) - (t - 1.0).powi(2) / 4.0
+        } else {
+            4.0 + (t - 3.0)
+        }
+    };
+    let err = max_error(&rec, "x", 0.0, 5.0, exact);
+    assert!(err < 1e-9, "max error {err}");
+    for corner in [1.0, 3.0] {
+        assert!(rec.t.contains(&corner), "no row at the data time {corner}");
     }
 }

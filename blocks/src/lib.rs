@@ -30,6 +30,7 @@
 //! * [`lookup`] — `lookup_1d`, `lookup_2d`;
 //! * [`fcn`] — `fcn` (an expression of the inputs);
 //! * [`pid`] — `pid` (continuous, 1DOF or 2DOF);
+//! * [`from_file`] — `from_file` (CSV data as signals);
 //! * [`discrete`] — `zero_order_hold`;
 //! * [`structural`] — `inport`, `outport` (subsystem markers the loader resolves into wires).
 //!
@@ -51,6 +52,7 @@ pub mod continuous;
 pub mod discontinuities;
 pub mod discrete;
 pub mod fcn;
+pub mod from_file;
 pub mod lookup;
 pub mod math;
 pub mod nonlinear;
@@ -71,6 +73,7 @@ pub fn register_standard(registry: &mut Registry) {
     lookup::register(registry);
     fcn::register(registry);
     pid::register(registry);
+    from_file::register(registry);
     discrete::register(registry);
     structural::register(registry);
 }

@@ -10,7 +10,7 @@ use blocksim_engine::block::{Block, TransportDelay};
 use blocksim_engine::spec::Value;
 use common::*;
 
-const NAMES: [&str; 34] = [
+const NAMES: [&str; 35] = [
     "constant",
     "step",
     "ramp",
@@ -42,6 +42,7 @@ const NAMES: [&str; 34] = [
     "lookup_2d",
     "fcn",
     "pid",
+    "from_file",
     "zero_order_hold",
     "inport",
     "outport",
@@ -97,6 +98,7 @@ fn minimal(ty: &str) -> Vec<(&'static str, Value)> {
         ],
         "transport_delay" => vec![("delay", n(0.5))],
         "fcn" => vec![("expr", s("2*u1"))],
+        "from_file" => vec![("file", s("tests/fixtures/from_file.csv"))],
         "lookup_1d" => vec![
             ("breakpoints", list(&[0.0, 1.0])),
             ("table", list(&[1.0, 3.0])),

@@ -432,7 +432,8 @@ impl Loader<'_> {
                             &full, other, extra, &doc_names, &source, path, name,
                         ));
                     }
-                    let args = BlockArgs::new(block_type, &block.fields, &scope);
+                    let args =
+                        BlockArgs::new(block_type, &block.fields, &scope).with_dir(path.parent());
                     let built = (block_type.build)(&mut { args }).map_err(|e| Error::Block {
                         at: Location::new(
                             path,

@@ -123,6 +123,7 @@ pub struct BlockArgs<'a> {
     block_type: &'a BlockType,
     fields: &'a IndexMap<String, Value>,
     scope: &'a Scope,
+    dir: Option<&'a std::path::Path>,
 }
 
 impl<'a> BlockArgs<'a> {
@@ -135,7 +136,20 @@ impl<'a> BlockArgs<'a> {
             block_type,
             fields,
             scope,
+            dir: None,
         }
+    }
+
+    /// Builder: the directory of the diagram file the block is in (file names in a block's
+    /// fields, such as `from_file`'s, are relative to it).
+    pub fn with_dir(mut self, dir: Option<&'a std::path::Path>) -> BlockArgs<'a> {
+        self.dir = dir;
+        self
+    }
+
+    /// The directory of the block's diagram file, when loaded from a file.
+    pub fn dir(&self) -> Option<&std::path::Path> {
+        self.dir
     }
 
     /// The scope the block's expressions are evaluated in.

@@ -34,6 +34,16 @@ pub fn compile(yaml: &str) -> Result<Model, Error> {
     compile_file(&write("diagram.yaml", yaml), &[], &blocksim::registry())
 }
 
+/// Compile and run the diagram file at `path` (for diagrams that need files of their own
+/// next to them).
+pub fn compile_file_at(path: &std::path::Path) -> (MemoryRecorder, RunStats) {
+    let mut model = compile_file(path, &[], &blocksim::registry())
+        .unwrap_or_else(|e| panic!("compile failed: {e}"));
+    let mut rec = MemoryRecorder::new();
+    let stats = simulate(&mut model, &mut rec).unwrap_or_else(|e| panic!("run failed: {e}"));
+    (rec, stats)
+}
+
 pub fn run(yaml: &str) -> (MemoryRecorder, RunStats) {
     let mut model = compile(yaml).unwrap_or_else(|e| panic!("compile failed: {e}"));
     let mut rec = MemoryRecorder::new();
