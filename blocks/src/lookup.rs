@@ -25,7 +25,7 @@ pub fn register(registry: &mut Registry) {
     }
 }
 
-const INTERPOLATION_DOC: &str = "\"linear\" (segments between breakpoints), \"nearest\" (the value of the nearest breakpoint; halfway goes to the higher one), \"flat\" (the value of the breakpoint at or below the input) or \"cubic_spline\" (the natural cubic spline: zero second derivative at both ends; lookup_1d only).";
+const INTERPOLATION_DOC: &str = "\"linear\" (segments between breakpoints), \"nearest\" (the value of the nearest breakpoint; halfway goes to the higher one), \"flat\" (the value of the breakpoint at or below the input) or \"cubic_spline\" (the natural cubic spline: zero second derivative at both ends; Simulink's spline end conditions may differ).";
 const EXTRAPOLATION_DOC: &str = "Beyond the breakpoints: \"clip\" (the end value) or \"linear\" (the end segment's line; for cubic_spline the line with the spline's end slope). `flat` and `nearest` allow only \"clip\", as in Simulink.";
 
 pub static LOOKUP_1D: BlockType = BlockType {
@@ -64,7 +64,7 @@ pub static LOOKUP_1D: BlockType = BlockType {
 
 pub static LOOKUP_2D: BlockType = BlockType {
     name: "lookup_2d",
-    summary: "2-D lookup table, as Simulink's 2-D Lookup Table: y = table(u1, u2), u1 along the rows and u2 along the columns (bilinear, nearest or flat; corners and jumps are located zero crossings).",
+    summary: "2-D lookup table, as Simulink's 2-D Lookup Table: y = table(u1, u2), u1 along the rows and u2 along the columns (bilinear, nearest, flat or bicubic natural spline; corners and jumps are located zero crossings).",
     inputs: "u1 (selects the row), u2 (selects the column)",
     outputs: "y",
     params: &[
@@ -90,7 +90,7 @@ pub static LOOKUP_2D: BlockType = BlockType {
             name: "interpolation",
             kind: ParamKind::Text,
             default: Some("linear"),
-            doc: "\"linear\" (bilinear), \"nearest\" or \"flat\", per axis as in lookup_1d. \"cubic_spline\" is not available for 2-D tables yet (a build error says so).",
+            doc: "\"linear\" (bilinear), \"nearest\", \"flat\" (per axis as in lookup_1d) or \"cubic_spline\" (the tensor product of the two axes' natural splines).",
         },
         ParamDoc {
             name: "extrapolation",
@@ -224,6 +224,62 @@ fn natural_spline(x: &[f64], y: &[f64]) -> Vec<f64> {
         m[i] = (rhs[i] - h1 * m[i + 1]) / diag[i];
     }
     m
+}
+
+/// The natural spline's second derivatives as a linear map of the data: `K[k * n + i]` is
+/// M_k for the data `e_i` (the spline is linear in its data).
+fn cardinal_second_derivatives(x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    let mut k = vec![0.0; n * n];
+    let mut e = vec![0.0; n];
+    for i in 0..n {
+        e.iter_mut().for_each(|v| *v = 0.0);
+        e[i] = 1.0;
+        for (row, m) in natural_spline(x, &e).into_iter().enumerate() {
+            k[row * n + i] = m;
+        }
+    }
+    k
+}
+
+/// Weight of data point `i` in the natural spline of a `cubic_spline` axis at `u` in
+/// `region` (0 below, 1 inside, 2 above), and its derivative: on segment k at x, with
+/// A = (x_{k+1} - x)/h, B = (x - x_k)/h, S = A y_k + B y_{k+1} + ((A³ - A) M_k + (B³ - B) M_{k+1}) h²/6.
+/// Beyond the ends: the end value (clip) or the end tangent (linear).
+fn spline_weight(axis: &Axis, k_map: &[f64], i: usize, region: usize, u: f64) -> (f64, f64) {
+    let bp = &axis.bp;
+    let n = bp.len();
+    let at = |k: usize, x: f64| -> (f64, f64) {
+        let h = bp[k + 1] - bp[k];
+        let (a, b) = ((bp[k + 1] - x) / h, (x - bp[k]) / h);
+        let (mk, mk1) = (k_map[k * n + i], k_map[(k + 1) * n + i]);
+        let delta = |j: usize| if i == j { 1.0 } else { 0.0 };
+        let w = a * delta(k)
+            + b * delta(k + 1)
+            + ((a * a * a - a) * mk + (b * b * b - b) * mk1) * h * h / 6.0;
+        let dw = (delta(k + 1) - delta(k)) / h
+            + (-(3.0 * a * a - 1.0) * mk + (3.0 * b * b - 1.0) * mk1) * h / 6.0;
+        (w, dw)
+    };
+    match region {
+        1 => {
+            let k = (bp.partition_point(|&b| b <= u).max(1) - 1).min(n - 2);
+            at(k, u)
+        }
+        0 | 2 => {
+            let (k, end) = if region == 0 {
+                (0, bp[0])
+            } else {
+                (n - 2, bp[n - 1])
+            };
+            let (w, dw) = at(k, end);
+            match axis.extrapolation {
+                Extrapolation::Clip => (w, 0.0),
+                Extrapolation::Linear => (w + dw * (u - end), dw),
+            }
+        }
+        _ => unreachable!("a spline axis has three regions"),
+    }
 }
 
 /// One input axis: its breakpoints, the switch points that cut it into regions, and where in
@@ -486,6 +542,10 @@ pub struct Lookup2d {
     cols: Axis,
     /// Row-major, `rows x cols`.
     table: Vec<f64>,
+    /// `cubic_spline`: per axis, the natural spline's second derivatives at the breakpoints
+    /// as a linear map of the data (`K[k * n + i]`: M_k for the data e_i).
+    row_spline: Vec<f64>,
+    col_spline: Vec<f64>,
     region: [usize; 2],
     tie: [Option<usize>; 2],
 }
@@ -498,12 +558,6 @@ impl Lookup2d {
         interpolation: Interpolation,
         extrapolation: Extrapolation,
     ) -> Result<Lookup2d, BuildError> {
-        if interpolation == Interpolation::CubicSpline {
-            return Err(BuildError::param(
-                "interpolation",
-                "`interpolation: cubic_spline` is not available for lookup_2d yet; use \"linear\", \"nearest\" or \"flat\"",
-            ));
-        }
         check_breakpoints("row_breakpoints", &row_breakpoints)?;
         check_breakpoints("column_breakpoints", &column_breakpoints)?;
         if table.len() != row_breakpoints.len() {
@@ -542,10 +596,20 @@ impl Lookup2d {
             }
             flat.extend_from_slice(row);
         }
+        let (row_spline, col_spline) = if interpolation == Interpolation::CubicSpline {
+            (
+                cardinal_second_derivatives(&row_breakpoints),
+                cardinal_second_derivatives(&column_breakpoints),
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
         Ok(Lookup2d {
             rows: Axis::new(row_breakpoints, interpolation, extrapolation),
             cols: Axis::new(column_breakpoints, interpolation, extrapolation),
             table: flat,
+            row_spline,
+            col_spline,
             region: [0, 0],
             tie: [None, None],
         })
@@ -558,6 +622,26 @@ impl Lookup2d {
 
     /// Value and the two partial derivatives in regions `(r, c)`.
     fn eval(&self, region: [usize; 2], u1: f64, u2: f64) -> (f64, f64, f64) {
+        if self.rows.interpolation == Interpolation::CubicSpline {
+            // The tensor product of the two natural splines: sum_ij w_i(u1) v_j(u2) T_ij,
+            // each axis's weights the cardinal splines' values (no storage: O(1) each).
+            let nc = self.cols.bp.len();
+            let (mut value, mut d1, mut d2) = (0.0, 0.0, 0.0);
+            for i in 0..self.rows.bp.len() {
+                let (w, dw) = spline_weight(&self.rows, &self.row_spline, i, region[0], u1);
+                if w == 0.0 && dw == 0.0 {
+                    continue;
+                }
+                for j in 0..nc {
+                    let (v, dv) = spline_weight(&self.cols, &self.col_spline, j, region[1], u2);
+                    let t = self.table[i * nc + j];
+                    value += w * v * t;
+                    d1 += dw * v * t;
+                    d2 += w * dv * t;
+                }
+            }
+            return (value, d1, d2);
+        }
         let wr = self.rows.weights(region[0], u1);
         let wc = self.cols.weights(region[1], u2);
         let nc = self.cols.bp.len();

@@ -7,7 +7,6 @@ mod common;
 use std::f64::consts::PI;
 
 use blocksim_engine::block::Block;
-use blocksim_engine::spec::Value;
 use common::*;
 
 /// Breakpoints [0, 1, 3], table [0, 2, 1].
@@ -295,14 +294,91 @@ fn bad_settings() {
         ],
     );
     assert_eq!(e.param.as_deref(), Some("table"));
-    let e = build_err(
+}
+
+/// The same natural spline as `cubic_spline_natural` on both axes (breakpoints [0, 1, 3], data
+/// f = g = [0, 2, 1]) with the separable table T_ij = f_i g_j: the tensor-product spline is
+/// S(u1) S(u2), S the hand-solved 1-D spline; clipped outside. Also a plane, which a natural
+/// spline reproduces exactly: T_ij = 1 + 2 r_i - c_j gives 1 + 2 u1 - u2, with linear
+/// extrapolation beyond the table too.
+#[test]
+fn lookup_2d_bicubic_spline() {
+    let spline = |u: f64| {
+        let u = u.clamp(0.0, 3.0);
+        if u < 1.0 {
+            2.0 * u - 5.0 / 12.0 * (u * u * u - u)
+        } else {
+            let (a, b) = ((3.0 - u) / 2.0, (u - 1.0) / 2.0);
+            2.0 * a + b - 5.0 / 3.0 * (a * a * a - a)
+        }
+    };
+    let f = [0.0, 2.0, 1.0];
+    let table: Vec<Vec<f64>> = f
+        .iter()
+        .map(|a| f.iter().map(|b| a * b).collect())
+        .collect();
+    let table_rows: Vec<&[f64]> = table.iter().map(|r| r.as_slice()).collect();
+    let mut b = build(
         "lookup_2d",
         &[
-            ("row_breakpoints", list(&[0.0, 1.0])),
-            ("column_breakpoints", list(&[0.0, 2.0])),
-            ("table", rows(&[&[0.0, 1.0], &[2.0, 3.0]])),
-            ("interpolation", Value::Text("cubic_spline".into())),
+            ("row_breakpoints", list(&[0.0, 1.0, 3.0])),
+            ("column_breakpoints", list(&[0.0, 1.0, 3.0])),
+            ("table", rows(&table_rows)),
+            ("interpolation", s("cubic_spline")),
         ],
-    );
-    assert_eq!(e.param.as_deref(), Some("interpolation"));
+    )
+    .unwrap();
+    // u1 = 1.5 + 2 sin t sweeps [-0.5, 3.5]; u2 = 1.5 + 2 cos t too: the ends 0 and 3 are the
+    // only events (sin t = -3/4, 3/4; cos t = -3/4, 3/4).
+    let inputs = |t: f64| vec![1.5 + 2.0 * t.sin(), 1.5 + 2.0 * t.cos()];
+    let (a, c) = (0.75f64.asin(), 0.75f64.acos());
+    let corners = [
+        a,
+        PI - a,
+        PI + a,
+        2.0 * PI - a,
+        c,
+        2.0 * PI - c,
+        PI - c,
+        PI + c,
+    ];
+    let (trace, events) = drive(&mut *b, &inputs, 2.0 * PI - 0.05, 0.05);
+    assert_events(&events, &corners);
+    assert_trace(&trace, &corners, &|t| {
+        let v = inputs(t);
+        spline(v[0]) * spline(v[1])
+    });
+
+    let bp = [0.0, 1.0, 3.0];
+    let plane: Vec<Vec<f64>> = bp
+        .iter()
+        .map(|r| bp.iter().map(|c| 1.0 + 2.0 * r - c).collect())
+        .collect();
+    let plane_rows: Vec<&[f64]> = plane.iter().map(|r| r.as_slice()).collect();
+    let mut b = build(
+        "lookup_2d",
+        &[
+            ("row_breakpoints", list(&bp)),
+            ("column_breakpoints", list(&bp)),
+            ("table", rows(&plane_rows)),
+            ("interpolation", s("cubic_spline")),
+            ("extrapolation", s("linear")),
+        ],
+    )
+    .unwrap();
+    for u in [[0.3, 2.2], [2.9, 0.1], [-1.0, 4.0], [5.0, -2.0]] {
+        b.update_mode(0.0, &mut [], &u);
+        let mut y = [0.0];
+        b.output(0.0, &[], &u, &mut y);
+        assert!(
+            (y[0] - (1.0 + 2.0 * u[0] - u[1])).abs() < 1e-13,
+            "{u:?}: {y:?}"
+        );
+        let lm = b.linear_model(0.0, &[], &u).unwrap();
+        assert!(
+            (lm.d[0] - 2.0).abs() < 1e-13 && (lm.d[1] + 1.0).abs() < 1e-13,
+            "{:?}",
+            lm.d
+        );
+    }
 }
