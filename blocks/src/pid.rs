@@ -99,7 +99,7 @@ pub static PID: BlockType = BlockType {
             name: "anti_windup",
             kind: ParamKind::Text,
             default: Some("none"),
-            doc: "\"none\", \"clamping\" or \"back_calculation\" (with `kb`); only matters with a limit.",
+            doc: "\"none\", \"clamping\" (the integrator holds while the output is saturated and its input drives further into the limit; start and end located) or \"back_calculation\" (x_i' = I e + kb (u - v)); only matters with a limit. Both states start at 0, Simulink's default; its initial-condition, tracking and external-reset options are not offered.",
         },
         ParamDoc {
             name: "kb",
