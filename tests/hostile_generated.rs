@@ -67,7 +67,7 @@ fn template(kind: &str) -> (&'static [(&'static str, &'static str)], usize) {
     match kind {
         "constant" => (&[("value", "1")], 0),
         "pulse" => (&[("period", "0.3")], 0),
-        "uniform_noise" => (&[("sample_time", "0.1")], 0),
+        "uniform_noise" | "gaussian_noise" => (&[("sample_time", "0.1")], 0),
         "gain" => (&[("gain", "K")], 1),
         "sum" => (&[("signs", "\"+-\"")], 2),
         "product" => (&[("ops", "\"**\"")], 2),
@@ -77,10 +77,25 @@ fn template(kind: &str) -> (&'static [(&'static str, &'static str)], usize) {
         "state_space" => (&[("a", "[[-1]]"), ("b", "[[1]]"), ("c", "[[1]]")], 1),
         "transport_delay" => (&[("delay", "0.1")], 1),
         "saturation" => (&[("lower", "-1"), ("upper", "1")], 1),
-        "saturation_dynamic" => (&[], 3),
+        "saturation_dynamic" | "switch" => (&[], 3),
+        "relay" => (&[("on_point", "0.5"), ("off_point", "-0.5")], 1),
+        "pid" => (
+            &[("dof", "2"), ("upper", "1"), ("anti_windup", "clamping")],
+            2,
+        ),
+        "fcn" => (&[("expr", "\"u1 - abs(u2)\""), ("inputs", "2")], 2),
+        "lookup_1d" => (&[("breakpoints", "[0, 1]"), ("table", "[0, 2]")], 1),
+        "lookup_2d" => (
+            &[
+                ("row_breakpoints", "[0, 1]"),
+                ("column_breakpoints", "[0, 1]"),
+                ("table", "[[0, 1], [2, 3]]"),
+            ],
+            2,
+        ),
         "zero_order_hold" => (&[("sample_time", "0.1")], 1),
         "subsystem" => (&[("file", "sub0.yaml")], 1),
-        "step" | "ramp" | "sine" | "clock" | "inport" => (&[], 0),
+        "step" | "ramp" | "sine" | "clock" | "chirp" | "inport" => (&[], 0),
         _ => (&[], 1),
     }
 }

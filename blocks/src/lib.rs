@@ -19,11 +19,18 @@
 //! [`ParamDoc`](blocksim_engine::registry::ParamDoc); that list *is* the validation of a
 //! block's fields) and its block structs:
 //!
-//! * [`sources`] — `constant`, `step`, `ramp`, `sine`, `pulse`, `clock`, `uniform_noise`;
+//! * [`sources`] — `constant`, `step`, `ramp`, `sine`, `pulse`, `clock`, `uniform_noise`,
+//!   `gaussian_noise`, `chirp`;
 //! * [`math`] — `gain`, `sum`, `product`, `abs`, `sign`, `min_max`;
 //! * [`continuous`] — `integrator`, `integrator_limited`, `transfer_fcn`, `state_space`,
 //!   `transport_delay`;
 //! * [`nonlinear`] — `saturation`, `saturation_dynamic`;
+//! * [`discontinuities`] — `dead_zone`, `relay`, `quantizer`, `coulomb_viscous_friction`;
+//! * [`routing`] — `switch`;
+//! * [`lookup`] — `lookup_1d`, `lookup_2d`;
+//! * [`fcn`] — `fcn` (an expression of the inputs);
+//! * [`pid`] — `pid` (continuous, 1DOF or 2DOF);
+//! * [`from_file`] — `from_file` (CSV data as signals);
 //! * [`discrete`] — `zero_order_hold`;
 //! * [`structural`] — `inport`, `outport` (subsystem markers the loader resolves into wires).
 //!
@@ -43,9 +50,15 @@
 use blocksim_engine::registry::Registry;
 
 pub mod continuous;
+pub mod discontinuities;
 pub mod discrete;
+pub mod fcn;
+pub mod from_file;
+pub mod lookup;
 pub mod math;
 pub mod nonlinear;
+pub mod pid;
+pub mod routing;
 pub mod sources;
 pub mod structural;
 mod util;
@@ -56,6 +69,12 @@ pub fn register_standard(registry: &mut Registry) {
     math::register(registry);
     continuous::register(registry);
     nonlinear::register(registry);
+    discontinuities::register(registry);
+    routing::register(registry);
+    lookup::register(registry);
+    fcn::register(registry);
+    pid::register(registry);
+    from_file::register(registry);
     discrete::register(registry);
     structural::register(registry);
 }

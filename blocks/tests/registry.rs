@@ -10,7 +10,7 @@ use blocksim_engine::block::{Block, TransportDelay};
 use blocksim_engine::spec::Value;
 use common::*;
 
-const NAMES: [&str; 23] = [
+const NAMES: [&str; 35] = [
     "constant",
     "step",
     "ramp",
@@ -18,6 +18,8 @@ const NAMES: [&str; 23] = [
     "pulse",
     "clock",
     "uniform_noise",
+    "gaussian_noise",
+    "chirp",
     "gain",
     "sum",
     "product",
@@ -31,6 +33,16 @@ const NAMES: [&str; 23] = [
     "transport_delay",
     "saturation",
     "saturation_dynamic",
+    "dead_zone",
+    "relay",
+    "quantizer",
+    "coulomb_viscous_friction",
+    "switch",
+    "lookup_1d",
+    "lookup_2d",
+    "fcn",
+    "pid",
+    "from_file",
     "zero_order_hold",
     "inport",
     "outport",
@@ -74,7 +86,7 @@ fn minimal(ty: &str) -> Vec<(&'static str, Value)> {
     match ty {
         "constant" => vec![("value", n(2.0))],
         "pulse" => vec![("period", n(1.0))],
-        "uniform_noise" | "zero_order_hold" => vec![("sample_time", n(0.1))],
+        "uniform_noise" | "gaussian_noise" | "zero_order_hold" => vec![("sample_time", n(0.1))],
         "gain" => vec![("gain", n(3.0))],
         "min_max" => vec![("function", s("max"))],
         "integrator_limited" | "saturation" => vec![("lower", n(-1.0)), ("upper", n(1.0))],
@@ -85,6 +97,17 @@ fn minimal(ty: &str) -> Vec<(&'static str, Value)> {
             ("c", rows(&[&[1.0]])),
         ],
         "transport_delay" => vec![("delay", n(0.5))],
+        "fcn" => vec![("expr", s("2*u1"))],
+        "from_file" => vec![("file", s("tests/fixtures/from_file.csv"))],
+        "lookup_1d" => vec![
+            ("breakpoints", list(&[0.0, 1.0])),
+            ("table", list(&[1.0, 3.0])),
+        ],
+        "lookup_2d" => vec![
+            ("row_breakpoints", list(&[0.0, 1.0])),
+            ("column_breakpoints", list(&[0.0, 1.0])),
+            ("table", rows(&[&[0.0, 1.0], &[2.0, 3.0]])),
+        ],
         _ => vec![],
     }
 }
