@@ -17,7 +17,8 @@ fn data(i: DataInterpolation, e: DataExtrapolation) -> FromFile {
 }
 
 fn y_at(b: &mut dyn Block, t: f64) -> Vec<f64> {
-    b.update_mode(t, &mut [], &[]);
+    // The segment is the block's mode as of the last time it was handed (take_breakpoint).
+    b.take_breakpoint(t);
     let mut y = vec![f64::NAN; b.ports().outputs.len()];
     b.output(t, &[], &[], &mut y);
     y
@@ -49,12 +50,13 @@ fn linear_and_zoh_with_each_extrapolation() {
     assert_eq!(y_at(&mut b, 2.9), vec![2.0, 6.0]);
     assert_eq!(y_at(&mut b, 3.0), vec![1.0, 7.0]);
     // The data times in the run are breakpoints.
-    let mut bp = Vec::new();
-    b.breakpoints(0.5, 10.0, &mut bp);
-    assert_eq!(bp, vec![1.0, 3.0]);
+    // The data times in the run are breakpoints, asked for one at a time.
+    assert_eq!(b.next_breakpoint(0.5), Some(1.0));
+    assert_eq!(b.next_breakpoint(1.0), Some(3.0));
+    assert_eq!(b.next_breakpoint(3.0), None);
     // The segment is a mode: at the end of the step that ends at t = 1 the value is still
-    // the left one until update_mode runs there.
-    b.update_mode(0.9, &mut [], &[]);
+    // the left one until the breakpoint at 1 is taken.
+    b.take_breakpoint(0.9);
     let mut y = [0.0; 2];
     b.output(1.0, &[], &[], &mut y);
     assert_eq!(y, [0.0, 5.0]);
