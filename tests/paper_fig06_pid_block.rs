@@ -24,7 +24,12 @@ fn pid_block_reproduces_the_shipped_fig06() {
         let sets: Vec<(&str, String)> = case.iter().map(|(k, v)| (*k, v.to_string())).collect();
         let (shipped, _) = run_diagram("fig06_pid_2dof.yaml", &sets, tight);
         let (block, _) = run_diagram("fig06_pid_block.yaml", &sets, tight);
-        assert_eq!(shipped.t, block.t, "{case:?}: the same output grid");
+        // The same output grid: a grid row is stamped within rounding of its grid time (the
+        // two diagrams land on different breakpoints, so the last ulps may differ).
+        assert_eq!(shipped.t.len(), block.t.len(), "{case:?}: rows");
+        let grid = shipped.t.iter().zip(&block.t);
+        let off = grid.map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(off <= 1e-9 * tight.output_step, "{case:?}: row times differ by {off}");
         let (y0, y1) = (col(&shipped, "plant.y"), col(&block, "plant.y"));
         let (u0, u1) = (col(&shipped, "CQ"), col(&block, "pid"));
         let mut worst = (0.0f64, 0.0f64);
