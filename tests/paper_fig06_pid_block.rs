@@ -29,7 +29,10 @@ fn pid_block_reproduces_the_shipped_fig06() {
         assert_eq!(shipped.t.len(), block.t.len(), "{case:?}: rows");
         let grid = shipped.t.iter().zip(&block.t);
         let off = grid.map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
-        assert!(off <= 1e-9 * tight.output_step, "{case:?}: row times differ by {off}");
+        assert!(
+            off <= 1e-9 * tight.output_step,
+            "{case:?}: row times differ by {off}"
+        );
         let (y0, y1) = (col(&shipped, "plant.y"), col(&block, "plant.y"));
         let (u0, u1) = (col(&shipped, "CQ"), col(&block, "pid"));
         let mut worst = (0.0f64, 0.0f64);
