@@ -207,7 +207,10 @@ pub trait Block: Send {
 
     /// The discrete update at a sample hit `t`, with the inputs at `t` after every block has
     /// switched at `t` (a zero-order hold at a step's switching time samples the new value, as
-    /// in Simulink). Outputs change only here for a purely discrete block.
+    /// in Simulink) and after every block upstream has taken its own hit at `t` (Simulink's
+    /// order: a hold behind a hold samples the value it puts out at `t`; see
+    /// `Model::sample_order`). This is the block's output at the hit: the engine recomputes
+    /// its outputs right after. Outputs change only here for a purely discrete block.
     fn update_discrete(&mut self, _t: f64, _x: &[f64], _u: &[f64]) -> Result<(), BlockError> {
         Ok(())
     }

@@ -75,6 +75,12 @@ pub struct Model {
     pub delay_of: Vec<Option<usize>>,
     /// Discrete blocks and their sample times.
     pub discrete: Vec<(usize, SampleTime)>,
+    /// The order of a sample hit (Simulink's): every block as `(block, index into discrete or
+    /// u32::MAX)`, inputs before readers through direct feedthrough *and* through the inputs
+    /// of discrete blocks (a hold samples what the hold before it put out at the same hit);
+    /// where data do not decide, faster rates first, then the execution order. See
+    /// [`sample_order`].
+    pub sample_order: Vec<(usize, u32)>,
     /// For each block: the delays its output reaches without passing through another delay.
     pub downstream_delays: Vec<Vec<usize>>,
     /// For each block: the delays of `downstream_delays[b]` it reaches through direct
@@ -420,6 +426,8 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         }
     }
 
+    let sample_order = sample_order(&diagram.blocks, &order, &discrete);
+
     // Which delays each block's output reaches, stopping at delays.
     // Blocks are visited in index order, so a repeated consumer is always the last one pushed
     // (`contains` over a block feeding 10^5 others was quadratic).
@@ -502,6 +510,7 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         delays,
         delay_of,
         discrete,
+        sample_order,
         downstream_delays: downstream,
         sharp_downstream_delays: sharp_downstream,
         record,
@@ -509,6 +518,101 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         signal_owner,
         plot: diagram.plot,
     })
+}
+
+/// The order blocks take a sample hit in: Simulink's "outputs of every block in execution
+/// order, then the updates", where a discrete block's [`Block::update_discrete`] is its output
+/// at the hit. A topological order (Kahn's) of the direct-feedthrough edges plus every input
+/// edge of a discrete block, so a zero-order hold behind another samples the other's new
+/// value, not the one it held before. Among blocks ready together: the shorter sample period
+/// first (Simulink's rate order; continuous blocks count as period 0), then the execution
+/// order. A discrete block in a loop with blocks of direct feedthrough only (a hold feeding
+/// back to itself through a gain) closes a cycle of these edges; the feedthrough edges alone
+/// have none (compile refused the algebraic loop), so a remaining block whose feedthrough
+/// inputs are all done exists, and it is a discrete block: the one first in the same priority
+/// goes next, reading the values its loop had before the hit (a unit delay around the loop,
+/// as a hold there always was). Time O(n log n) in the blocks and wires.
+fn sample_order(
+    blocks: &[load::LeafBlock],
+    order: &[usize],
+    discrete: &[(usize, SampleTime)],
+) -> Vec<(usize, u32)> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let nb = blocks.len();
+    let mut discrete_of = vec![u32::MAX; nb];
+    let mut period = vec![0u64; nb];
+    for (k, (b, ts)) in discrete.iter().enumerate() {
+        discrete_of[*b] = k as u32;
+        // Positive finite floats order as their bit patterns.
+        period[*b] = ts.period.to_bits();
+    }
+    let mut position = vec![0usize; nb];
+    for (i, &b) in order.iter().enumerate() {
+        position[b] = i;
+    }
+    // Edges source -> consumer: (consumer, through feedthrough?).
+    let mut consumers: Vec<Vec<(usize, bool)>> = vec![Vec::new(); nb];
+    let mut waiting_all = vec![0usize; nb];
+    let mut waiting_feedthrough = vec![0usize; nb];
+    for (b, leaf) in blocks.iter().enumerate() {
+        let sampled = discrete_of[b] != u32::MAX;
+        for (i, s) in leaf.inputs.iter().enumerate() {
+            let feedthrough = leaf.ports.feedthrough.get(i).copied().unwrap_or(true);
+            if feedthrough || sampled {
+                consumers[s.block].push((b, feedthrough));
+                waiting_all[b] += 1;
+                waiting_feedthrough[b] += usize::from(feedthrough);
+            }
+        }
+    }
+    let key = |b: usize| Reverse((period[b], position[b], b));
+    let mut ready = BinaryHeap::with_capacity(nb);
+    // Blocks whose feedthrough inputs are all done (candidates to break a cycle).
+    let mut fallback = BinaryHeap::new();
+    for b in 0..nb {
+        if waiting_all[b] == 0 {
+            ready.push(key(b));
+        } else if waiting_feedthrough[b] == 0 {
+            fallback.push(key(b));
+        }
+    }
+    let mut done = vec![false; nb];
+    let mut result = Vec::with_capacity(nb);
+    while result.len() < nb {
+        let next = match ready.pop() {
+            Some(Reverse((_, _, b))) => b,
+            None => match fallback.pop() {
+                Some(Reverse((_, _, b))) => b,
+                // Not reached (the feedthrough graph is acyclic); the rest follow below.
+                None => break,
+            },
+        };
+        if std::mem::replace(&mut done[next], true) {
+            continue;
+        }
+        result.push((next, discrete_of[next]));
+        for &(c, feedthrough) in &consumers[next] {
+            if done[c] {
+                continue;
+            }
+            waiting_all[c] -= 1;
+            if feedthrough {
+                waiting_feedthrough[c] -= 1;
+            }
+            if waiting_all[c] == 0 {
+                ready.push(key(c));
+            } else if feedthrough && waiting_feedthrough[c] == 0 {
+                fallback.push(key(c));
+            }
+        }
+    }
+    for &b in order {
+        if !done[b] {
+            result.push((b, discrete_of[b]));
+        }
+    }
+    result
 }
 
 /// One cycle through the nodes of a strongly connected component, in edge order. `in_scc` is

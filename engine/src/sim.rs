@@ -420,6 +420,8 @@ struct Run<'m, 'h> {
     /// `stop` and the landings it absorbs: anything queued beyond this is never landed.
     stop_window: f64,
     sample_counts: Vec<u64>,
+    /// `hits[k]`: discrete block `k` has a sample hit at the time point being handled.
+    hits: Vec<bool>,
     /// Blocks whose output may jump at the time point being handled (their switch, sample hit,
     /// zero crossing or delayed image landed there): their downstream delays get images.
     origins: Vec<usize>,
@@ -493,6 +495,7 @@ impl<'m, 'h> Run<'m, 'h> {
             queue: BinaryHeap::new(),
             stop_window,
             sample_counts: vec![0; ndisc],
+            hits: vec![false; ndisc],
             origins: Vec::with_capacity(nb),
             is_origin: vec![false; nb],
             origin_order: vec![0; nb],
@@ -680,29 +683,39 @@ impl<'m, 'h> Run<'m, 'h> {
         let eps = time_eps(t);
         let mut hit_any = false;
         for k in 0..self.sys.model.discrete.len() {
-            if (self.sample_time(k) - t).abs() <= eps {
-                if !hit_any {
-                    hit_any = true;
-                    if let Some(hook) = self.hook.as_mut() {
-                        hook.at_sample_hit(t)
-                            .map_err(|e| Error::Stopped { t, message: e.0 })?;
-                    }
+            let hit = (self.sample_time(k) - t).abs() <= eps;
+            self.hits[k] = hit;
+            hit_any |= hit;
+        }
+        if hit_any {
+            if let Some(hook) = self.hook.as_mut() {
+                hook.at_sample_hit(t)
+                    .map_err(|e| Error::Stopped { t, message: e.0 })?;
+            }
+            // Simulink's order: one pass in the sample order, every block's output computed
+            // after its inputs' (so a hold reads the new value of a hold before it), a
+            // discrete block's hit being its output at `t`.
+            for i in 0..self.sys.model.sample_order.len() {
+                let (b, k) = self.sys.model.sample_order[i];
+                if k != u32::MAX && self.hits[k as usize] {
+                    let k = k as usize;
+                    let ni = self.sys.gather(b);
+                    let (s0, s1) = (
+                        self.sys.model.state_offset[b],
+                        self.sys.model.state_offset[b + 1],
+                    );
+                    let x = &self.x[s0..s1];
+                    let result =
+                        self.sys.model.blocks[b].update_discrete(t, x, &self.sys.inbuf[..ni]);
+                    result.map_err(|e| Error::Runtime {
+                        t,
+                        block: self.sys.model.info[b].path.clone(),
+                        message: e.0,
+                    })?;
+                    self.sample_counts[k] += 1;
+                    self.mark_origin(b, 0);
                 }
-                let b = self.sys.model.discrete[k].0;
-                let ni = self.sys.gather(b);
-                let (s0, s1) = (
-                    self.sys.model.state_offset[b],
-                    self.sys.model.state_offset[b + 1],
-                );
-                let x = &self.x[s0..s1];
-                let result = self.sys.model.blocks[b].update_discrete(t, x, &self.sys.inbuf[..ni]);
-                result.map_err(|e| Error::Runtime {
-                    t,
-                    block: self.sys.model.info[b].path.clone(),
-                    message: e.0,
-                })?;
-                self.sample_counts[k] += 1;
-                self.mark_origin(b, 0);
+                self.sys.block_output(b, t, &self.x, Side::Right);
             }
         }
         if hit_any {
