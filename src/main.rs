@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 
 use blocksim::registry;
-use blocksim_engine::compile::{compile_file, Model};
+use blocksim_engine::compile::{compile_from, Model};
 use blocksim_engine::options::SolverKind;
 use blocksim_engine::record::CsvRecorder;
 use blocksim_engine::sim;
@@ -36,6 +36,10 @@ mod sweep;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// A directory to look for subsystem files in when they are not next to the file that
+    /// includes them (repeatable; then the directories of BLOCKSIM_PATH).
+    #[arg(long = "lib-path", value_name = "DIR", global = true)]
+    lib_path: Vec<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -135,6 +139,7 @@ fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    blocksim::set_lib_path(cli.lib_path.clone());
     // A signal that ends a command still removes its temporary output files (`run` and `rig
     // serve` replace this with the handler that stops the run cleanly).
     if let Err(e) = blocksim_hw::exit_cleanup::remove_on_fatal_signals() {
@@ -175,7 +180,14 @@ fn main() -> ExitCode {
 
 fn load(file: &Path, set: &[String]) -> Result<Model, String> {
     let overrides = parse_sets(set)?;
-    let model = compile_file(file, &overrides, &registry()).map_err(|e| e.to_string())?;
+    let model = compile_from(
+        &blocksim::diagram_source(),
+        file,
+        &overrides,
+        &registry(),
+        &|_| {},
+    )
+    .map_err(|e| e.to_string())?;
     // No result of this command may be written over a file it read.
     output::protect("a file of the diagram", &model.files);
     Ok(model)
@@ -188,7 +200,8 @@ fn run(args: RunArgs) -> Result<(), String> {
     let rig = args.live.rig_edit()?;
     let load = |sets: &[String]| {
         let overrides = parse_sets(sets)?;
-        let model = blocksim_engine::compile::compile_file_with(
+        let model = compile_from(
+            &blocksim::diagram_source(),
             &args.file,
             &overrides,
             &registry(),

@@ -22,12 +22,22 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use rayon::prelude::*;
 
-use blocksim_engine::compile::compile_file;
+use blocksim_engine::compile::compile_from;
 use blocksim_engine::metrics::{parse_metric, MetricSpec};
 use blocksim_engine::record::MemoryRecorder;
 use blocksim_engine::sim;
 
 use crate::output::write_atomically;
+
+
+/// Load and compile through the CLI's diagram source (its search path).
+fn compile_file(
+    file: &std::path::Path,
+    overrides: &[(String, String)],
+    registry: &blocksim_engine::registry::Registry,
+) -> blocksim_engine::error::Result<blocksim_engine::compile::Model> {
+    compile_from(&blocksim::diagram_source(), file, overrides, registry, &|_| {})
+}
 
 /// The most runs one sweep may have (a guard against a typo such as `0:1e-9:1`).
 pub const MAX_RUNS: usize = 10_000_000;

@@ -28,8 +28,9 @@ pub static ZERO_ORDER_HOLD: BlockType = BlockType {
 
 /// A zero-order hold.
 ///
-/// The engine calls [`Block::update_discrete`] at each hit with the input at the hit and then
-/// recomputes the outputs, so the output changes at the hit itself although `output` reads only
+/// The engine calls [`Block::update_discrete`] at each hit with the input at the hit (after
+/// every block upstream, another hold included, has taken its own hit: Simulink's order) and
+/// then recomputes the outputs, so the output changes at the hit itself although `output` reads only
 /// the held value. That is why the input has no direct feedthrough (a ZOH in a loop breaks the
 /// algebraic loop). The held value before the first hit is 0. There is no continuous linear
 /// model (`linear_model` is `None`).
@@ -75,6 +76,9 @@ impl Block for ZeroOrderHold {
     fn update_discrete(&mut self, _t: f64, _x: &[f64], u: &[f64]) -> Result<(), BlockError> {
         self.held = u[0];
         Ok(())
+    }
+    fn reset(&mut self) {
+        self.held = 0.0;
     }
 }
 

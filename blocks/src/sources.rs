@@ -577,6 +577,7 @@ pub struct UniformNoise {
     pub min: f64,
     pub max: f64,
     pub sample_time: f64,
+    seed: u64,
     rng: SplitMix64,
     value: f64,
 }
@@ -600,10 +601,11 @@ impl UniformNoise {
             min,
             max,
             sample_time,
+            seed,
             rng: SplitMix64::new(seed),
             value: 0.0,
         };
-        noise.value = noise.draw();
+        noise.reset();
         Ok(noise)
     }
 
@@ -641,6 +643,11 @@ impl Block for UniformNoise {
             period: self.sample_time,
             offset: 0.0,
         })
+    }
+    /// The sequence starts again from the seed: a second run draws the same numbers.
+    fn reset(&mut self) {
+        self.rng = SplitMix64::new(self.seed);
+        self.value = self.draw();
     }
     fn update_discrete(
         &mut self,

@@ -18,6 +18,8 @@
 //!   [`Block::update_mode`] with the values just past the crossing. This is the zero-crossing
 //!   semantics Simulink documents.
 
+#![warn(missing_docs)]
+
 use std::fmt;
 
 /// The static shape of a block instance, fixed once it is built.
@@ -109,9 +111,13 @@ pub struct TransportDelay {
 /// `c` is `p x n`, `d` is `p x m`.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct LinearModel {
+    /// `n x n`: the state's own dynamics.
     pub a: Vec<f64>,
+    /// `n x m`: inputs and internal delays' outputs into the state.
     pub b: Vec<f64>,
+    /// `p x n`: the state into outputs and internal delays' inputs.
     pub c: Vec<f64>,
+    /// `p x m`: the direct paths.
     pub d: Vec<f64>,
     /// For a nonlinear block: the mode the slope belongs to (e.g. "linear", "at upper limit").
     /// A block linearized through a model of something else (hardware) says so here too.
@@ -141,6 +147,7 @@ pub struct InternalDelay {
     /// Names of the delayed internal signal `v` and of the delay's output `z`, unique within
     /// the block (the analysis reports them as `<block>:<name>`).
     pub input: String,
+    /// The name of the delay's output `z` (see [`InternalDelay::input`]).
     pub output: String,
 }
 
@@ -229,6 +236,13 @@ pub trait Block: Send {
     /// rig in-process, whatever its backend, and writes no run log), so an analysis never
     /// needs the rig plugged in. Nothing to do for every other block.
     fn offline(&mut self) {}
+
+    /// Return to the state the block was built in: what its discrete updates and sample hits
+    /// changed (a held value, a random generator, a model advanced between hits). The engine
+    /// calls it on every block at the start of every run, so the same compiled model re-runs
+    /// bit-identically, noise included. Modes need nothing here: every run re-derives them at
+    /// its start ([`Block::take_breakpoint`] at the start time, then [`Block::update_mode`]).
+    fn reset(&mut self) {}
 
     /// `Some` for a transport delay, whose history the engine keeps.
     fn transport_delay(&self) -> Option<TransportDelay> {

@@ -180,6 +180,29 @@ pub fn compile_file_with(
     compile(load::load_with(path, overrides, registry, edit)?)
 }
 
+/// Load and compile the diagram at `path` of `source` (every file read through it), with
+/// `--set` overrides and `edit` applied to every file's spec (see [`load::load_from`]).
+pub fn compile_from(
+    source: &dyn crate::source::DiagramSource,
+    path: &Path,
+    overrides: &[(String, String)],
+    registry: &Registry,
+    edit: &dyn Fn(&mut crate::spec::DiagramSpec),
+) -> Result<Model> {
+    compile(load::load_from(source, path, overrides, registry, edit)?)
+}
+
+/// Load and compile a diagram given as text (named `diagram.yaml` in messages); it may
+/// include no subsystem file (use [`compile_from`] with a [`crate::source::MemorySource`] for
+/// that).
+pub fn compile_str(yaml: &str, overrides: &[(String, String)], registry: &Registry) -> Result<Model> {
+    let source = crate::source::MemorySource::new().with(STRING_DIAGRAM, yaml);
+    compile_from(&source, Path::new(STRING_DIAGRAM), overrides, registry, &|_| {})
+}
+
+/// The name a diagram given as a string has in messages.
+pub const STRING_DIAGRAM: &str = "diagram.yaml";
+
 /// Compile a loaded diagram.
 /// For each block, the positive delays its output reaches along wires without passing through
 /// another positive delay (sorted). A traversal per block would be quadratic (a chain of n
@@ -253,6 +276,82 @@ fn downstream_delays(
             set
         })
         .collect()
+}
+
+/// Put the blocks of `diagram` (the same file loaded again with other parameter values) into
+/// `model` without compiling again, when nothing the compiled arrays and orders depend on has
+/// changed: the same blocks with the same types, ports and wires, the same transport delays
+/// and sample times. Returns the diagram back when something has (compile it then). The
+/// options and parameters are taken from the new diagram and checked as compile checks them.
+pub(crate) fn replace_blocks(model: &mut Model, diagram: Diagram) -> Result<Option<Diagram>> {
+    let same = diagram.blocks.len() == model.blocks.len()
+        && diagram.record.len() == model.record.len()
+        && diagram.blocks.iter().enumerate().all(|(b, leaf)| {
+            let info = &model.info[b];
+            let (i0, i1) = (model.input_offset[b], model.input_offset[b + 1]);
+            let wires = leaf.inputs.len() == i1 - i0
+                && leaf
+                    .inputs
+                    .iter()
+                    .zip(&model.input_signal[i0..i1])
+                    .all(|(s, &signal)| model.output_offset[s.block] + s.port == signal);
+            let delay = leaf.block.transport_delay();
+            let same_delay = match model.delay_of[b] {
+                Some(d) => delay.is_some_and(|t| {
+                    t.delay == model.delays[d].delay && t.initial == model.delays[d].initial
+                }),
+                None => delay.is_none(),
+            };
+            let sample_time = model
+                .discrete
+                .iter()
+                .find(|(db, _)| *db == b)
+                .map(|(_, ts)| *ts);
+            info.kind == leaf.kind
+                && info.path == leaf.path
+                && info.ports == leaf.ports
+                && wires
+                && same_delay
+                && leaf.block.sample_time() == sample_time
+        });
+    if !same {
+        return Ok(Some(diagram));
+    }
+    let options = SimOptions::from_spec(
+        &diagram.simulation,
+        &diagram.scope,
+        &diagram.file,
+        &diagram.source,
+    )?;
+    for leaf in &diagram.blocks {
+        check_switching_times(leaf, &options)?;
+    }
+    model.options = options;
+    model.scope = diagram.scope;
+    model.blocks = diagram.blocks.into_iter().map(|leaf| leaf.block).collect();
+    Ok(None)
+}
+
+/// Switching times closer than the run's time resolution cannot be landed on one by one (the
+/// run asks for them lazily; a periodic source shows it in its first two).
+fn check_switching_times(leaf: &load::LeafBlock, options: &SimOptions) -> Result<()> {
+    let in_run = |t: &f64| *t <= options.stop;
+    if let Some(first) = leaf.block.next_breakpoint(options.start).filter(in_run) {
+        if let Some(second) = leaf.block.next_breakpoint(first).filter(in_run) {
+            let resolution = 1e-12 * options.stop.abs().max(options.start.abs()).max(1.0);
+            if second - first < resolution {
+                return Err(Error::Block {
+                    at: leaf.at.clone(),
+                    block: leaf.path.clone(),
+                    param: None,
+                    message: format!(
+                        "switching times {first:?} and {second:?} are closer than the time resolution of this run ({resolution:e}): its period is too small for the horizon"
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 pub fn compile(diagram: Diagram) -> Result<Model> {
@@ -406,24 +505,7 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
             }
             discrete.push((b, ts));
         }
-        // Switching times closer than the run's time resolution cannot be landed on one by one
-        // (the run asks for them lazily; a periodic source shows it in its first two).
-        let in_run = |t: &f64| *t <= options.stop;
-        if let Some(first) = leaf.block.next_breakpoint(options.start).filter(in_run) {
-            if let Some(second) = leaf.block.next_breakpoint(first).filter(in_run) {
-                let resolution = 1e-12 * options.stop.abs().max(options.start.abs()).max(1.0);
-                if second - first < resolution {
-                    return Err(Error::Block {
-                        at: leaf.at.clone(),
-                        block: leaf.path.clone(),
-                        param: None,
-                        message: format!(
-                            "switching times {first:?} and {second:?} are closer than the time resolution of this run ({resolution:e}): its period is too small for the horizon"
-                        ),
-                    });
-                }
-            }
-        }
+        check_switching_times(leaf, &options)?;
     }
 
     let sample_order = sample_order(&diagram.blocks, &order, &discrete);

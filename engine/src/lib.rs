@@ -3,6 +3,18 @@
 //! It knows no concrete block: it compiles a diagram of `dyn Block`s (the contract in
 //! [`block`]) into flat arrays and runs them with exact breakpoints, located zero crossings and
 //! error-controlled transport-delay histories. See ARCHITECTURE.md for the map.
+//!
+//! # The front door
+//!
+//! A host needs the names re-exported here: a [`Simulation`] built from a diagram given as a
+//! string ([`Simulation::from_str`]) or read through a [`DiagramSource`] ([`FileSystem`] with a
+//! search path, [`MemorySource`] for files held in memory), with the block types of a
+//! [`Registry`] (the `blocksim` crate's `registry()` has every shipped one, and its crate
+//! documentation runs the paper's Fig. 3 loop from a string). New block types implement
+//! [`Block`] (its [`Ports`], [`SampleTime`]) and register a [`BlockType`]. Results come as a
+//! [`MemoryRecorder`] or through any [`Recorder`]; failures as an [`Error`] naming the file,
+//! line, block and port. The modules stay public for the CLI and the analyses; their items are
+//! not all meant for hosts.
 
 // Our one error type carries the file, line, block and message of a fault; it lives on the cold
 // path, and keeping it a plain enum keeps construction and matching simple.
@@ -23,9 +35,20 @@ pub mod record;
 pub mod registry;
 pub mod series;
 pub mod sim;
+pub mod simulation;
+pub mod source;
 pub mod solver;
 pub mod spec;
 pub mod suggest;
 pub mod tf;
 pub mod tuning;
 pub mod yaml;
+
+pub use block::{Block, Ports, SampleTime};
+pub use compile::Model;
+pub use error::{Error, Result};
+pub use record::{MemoryRecorder, Recorder};
+pub use registry::{BlockType, Registry};
+pub use sim::RunStats;
+pub use simulation::Simulation;
+pub use source::{DiagramSource, FileSystem, MemorySource};

@@ -13,6 +13,7 @@ use crate::block::{Block, Ports};
 use crate::error::{Error, Location, Result};
 use crate::expr::Scope;
 use crate::params;
+use crate::source::{DiagramSource, FileSystem};
 use crate::registry::{value_to_number, BlockArgs, BlockType, ParamDoc, ParamKind, Registry};
 use crate::spec::{BlockSpec, DiagramSpec, Inputs, PlotSpec, SimulationSpec, Value};
 use crate::suggest::did_you_mean;
@@ -124,8 +125,25 @@ pub fn load_with(
     registry: &Registry,
     edit: &dyn Fn(&mut DiagramSpec),
 ) -> Result<Diagram> {
+    load_from(&FileSystem::default(), path, overrides, registry, edit)
+}
+
+/// [`load_with`] reading every file, the top one at `path` included, through `source`: the
+/// loader does no I/O of its own.
+pub fn load_from(
+    source: &dyn DiagramSource,
+    path: &Path,
+    overrides: &[(String, String)],
+    registry: &Registry,
+    edit: &dyn Fn(&mut DiagramSpec),
+) -> Result<Diagram> {
+    let text = source.read(path).map_err(|e| Error::Read {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
     let mut loader = Loader {
         registry,
+        source,
         edit,
         nodes: Vec::new(),
         by_path: HashMap::new(),
@@ -134,7 +152,7 @@ pub fn load_with(
         files: Vec::new(),
         max_blocks: DEFAULT_MAX_BLOCKS,
     };
-    let top = loader.load_file(path, overrides, "", None, &Location::new(path, None))?;
+    let top = loader.load_file(path, text, overrides, "", None, &Location::new(path, None))?;
     let TopLevel {
         spec,
         scope,
@@ -283,6 +301,7 @@ struct PendingLeaf {
 
 struct Loader<'r> {
     registry: &'r Registry,
+    source: &'r dyn DiagramSource,
     edit: &'r dyn Fn(&mut DiagramSpec),
     nodes: Vec<Node>,
     by_path: HashMap<String, usize>,
@@ -300,27 +319,12 @@ impl Loader<'_> {
     fn load_file(
         &mut self,
         path: &Path,
+        text: String,
         overrides: &[(String, String)],
         prefix: &str,
         parent: Option<usize>,
         included_at: &Location,
     ) -> Result<TopLevel> {
-        // A directory, a device (`/dev/zero` would be read forever) or a FIFO is not a diagram.
-        if let Ok(meta) = std::fs::metadata(path) {
-            if !meta.is_file() {
-                return Err(Error::Read {
-                    path: path.to_path_buf(),
-                    source: std::io::Error::new(
-                        std::io::ErrorKind::InvalidInput,
-                        "not a regular file",
-                    ),
-                });
-            }
-        }
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
         let mut spec = yaml::parse_diagram(&text).map_err(|e| Error::Yaml {
             at: Location {
                 file: path.to_path_buf(),
@@ -331,7 +335,7 @@ impl Loader<'_> {
         })?;
         (self.edit)(&mut spec);
         let source = SourceMap::new(&text);
-        let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        let canonical = self.source.identity(path);
         if self.chain.iter().any(|(c, _)| *c == canonical) {
             let mut cycle: Vec<String> = self
                 .chain
@@ -555,7 +559,7 @@ impl Loader<'_> {
                     })
                 }
             };
-            let child_path = path.parent().unwrap_or(Path::new(".")).join(&file);
+            let child_path = self.source.resolve(&file, path);
             let mut child_overrides = Vec::new();
             match block.fields.get("params") {
                 None | Some(Value::Null) => {}
@@ -585,26 +589,42 @@ impl Loader<'_> {
                     })
                 }
             }
-            if !child_path.is_file() {
-                return Err(Error::Block {
-                    at: Location::new(path, source.field("blocks", &name, "file").or(at.line)),
-                    block: full,
-                    param: Some("file".into()),
-                    message: if file.trim().is_empty() {
-                        "the subsystem's `file` is empty: give the path of a diagram file"
-                            .to_string()
-                    } else if child_path.exists() {
-                        format!(
-                            "subsystem file {} is not a regular file",
-                            child_path.display()
-                        )
-                    } else {
-                        format!("subsystem file {} does not exist", child_path.display())
-                    },
-                });
+            let file_line = Location::new(path, source.field("blocks", &name, "file").or(at.line));
+            let read_error = |message: String| Error::Block {
+                at: file_line.clone(),
+                block: full.clone(),
+                param: Some("file".into()),
+                message,
+            };
+            if file.trim().is_empty() {
+                return Err(read_error(
+                    "the subsystem's `file` is empty: give the path of a diagram file".into(),
+                ));
             }
+            let child_text = match self.source.read(&child_path) {
+                Ok(text) => text,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    return Err(read_error(format!(
+                        "subsystem file {} does not exist",
+                        child_path.display()
+                    )))
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::InvalidInput => {
+                    return Err(read_error(format!(
+                        "subsystem file {} is not a regular file",
+                        child_path.display()
+                    )))
+                }
+                Err(e) => {
+                    return Err(Error::Read {
+                        path: child_path,
+                        source: e,
+                    })
+                }
+            };
             self.load_file(
                 &child_path,
+                child_text,
                 &child_overrides,
                 &format!("{full}/"),
                 Some(node_index),

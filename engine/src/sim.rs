@@ -203,6 +203,15 @@ pub fn simulate_until(model: &mut Model, t_end: f64) -> Result<OperatingPoint> {
     simulate_inner(model, &options, &mut recorder, None).map(|(_, op)| op)
 }
 
+/// Run to `options.stop` into `recorder` and return where the run ended too.
+pub(crate) fn simulate_recording(
+    model: &mut Model,
+    options: &SimOptions,
+    recorder: &mut dyn Recorder,
+) -> Result<(RunStats, OperatingPoint)> {
+    simulate_inner(model, options, recorder, None)
+}
+
 fn simulate_inner(
     model: &mut Model,
     options: &SimOptions,
@@ -217,6 +226,10 @@ fn simulate_inner(
             message,
         })?;
     model.check_budgets(options)?;
+    // A compiled model may run again: every run starts from the blocks as built.
+    for block in &mut model.blocks {
+        block.reset();
+    }
     let mut run = Run::new(model, options.clone(), hook);
     let result = run.run(recorder);
     // Every block gets its `finish`, whatever happened (the hardware block's safe state).

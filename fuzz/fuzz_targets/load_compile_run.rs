@@ -12,13 +12,14 @@
 
 #![no_main]
 
-use std::io::Write;
+use std::path::Path;
 use std::sync::OnceLock;
 
-use blocksim_engine::compile::compile_file;
+use blocksim_engine::compile::compile_from;
 use blocksim_engine::record::NullRecorder;
 use blocksim_engine::registry::Registry;
 use blocksim_engine::sim::simulate_with;
+use blocksim_engine::MemorySource;
 use libfuzzer_sys::fuzz_target;
 
 fn registry() -> &'static Registry {
@@ -31,31 +32,19 @@ fn registry() -> &'static Registry {
     })
 }
 
-fn scratch() -> &'static std::path::Path {
-    static DIR: OnceLock<std::path::PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("blocksim-fuzz-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        // A subsystem a fuzzed diagram may include by name (`file: lib.yaml`).
-        std::fs::write(
-            dir.join("lib.yaml"),
-            "params: {K: 1}\nblocks:\n  u: {type: inport}\n  g: {type: gain, gain: K, in: [u]}\n  y: {type: outport, in: [g]}\n",
-        )
-        .unwrap();
-        dir
-    })
-}
+/// A subsystem a fuzzed diagram may include by name (`file: lib.yaml`).
+const LIB: &str = "params: {K: 1}\nblocks:\n  u: {type: inport}\n  g: {type: gain, gain: K, in: [u]}\n  y: {type: outport, in: [g]}\n";
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    let path = scratch().join("diagram.yaml");
-    {
-        let mut f = std::fs::File::create(&path).unwrap();
-        f.write_all(text.as_bytes()).unwrap();
-    }
-    let mut model = match compile_file(&path, &[], registry()) {
+    // Everything from memory: no file is written or read.
+    let source = MemorySource::new()
+        .with("diagram.yaml", text)
+        .with("lib.yaml", LIB);
+    let compiled = compile_from(&source, Path::new("diagram.yaml"), &[], registry(), &|_| {});
+    let mut model = match compiled {
         Ok(m) => m,
         Err(e) => {
             // Rendering the message must not panic either.

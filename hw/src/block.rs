@@ -139,6 +139,8 @@ pub fn physics_linear_model(
 /// applies the new inputs (no direct feedthrough).
 pub struct Tom1aModelBlock {
     model: Tom1aModel,
+    /// The model as built, for `reset`.
+    initial: Tom1aModel,
     sample_time: f64,
     last_hit: Option<f64>,
     out: [f64; 3],
@@ -153,6 +155,7 @@ impl Tom1aModelBlock {
         let model = Tom1aModel::new(params)?;
         let r = model.readings();
         Ok(Tom1aModelBlock {
+            initial: model.clone(),
             model,
             sample_time,
             last_hit: None,
@@ -206,6 +209,13 @@ impl Block for Tom1aModelBlock {
         self.out = [r.temperature, r.light, r.fan_speed];
         self.model.set_inputs(bulb, fan, led);
         Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.model = self.initial.clone();
+        self.last_hit = None;
+        let r = self.model.readings();
+        self.out = [r.temperature, r.light, r.fan_speed];
     }
 }
 

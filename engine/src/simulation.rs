@@ -1,0 +1,163 @@
+//! A simulation a host owns: a compiled diagram it can run, read, change and run again.
+//!
+//! The block types come from the registry the host gives (the `blocksim` crate's
+//! `registry()` has every shipped one; its crate documentation shows a whole run).
+//!
+//! Every run starts from the blocks as built ([`crate::block::Block::reset`]), so two runs of
+//! one `Simulation` give the same numbers bit for bit, noise included.
+
+#![warn(missing_docs)]
+
+use std::path::{Path, PathBuf};
+
+use crate::compile::{self, Model, STRING_DIAGRAM};
+use crate::error::Result;
+use crate::load;
+use crate::record::MemoryRecorder;
+use crate::registry::Registry;
+use crate::sim::{self, RunStats};
+use crate::source::{DiagramSource, MemorySource};
+
+/// A compiled diagram, the source it was read from, its parameter overrides and the rows of
+/// its last run.
+pub struct Simulation {
+    source: Box<dyn DiagramSource + Send>,
+    path: PathBuf,
+    registry: Registry,
+    overrides: Vec<(String, String)>,
+    model: Model,
+    recording: MemoryRecorder,
+    stats: RunStats,
+    /// Every signal at the end of the last run (right side), in signal order.
+    last_signals: Vec<f64>,
+    recompiles: usize,
+}
+
+impl Simulation {
+    /// Compile a diagram given as text (it is called `diagram.yaml` in messages; it can include
+    /// no subsystem file: see [`Simulation::from_source`]).
+    pub fn from_str(yaml: &str, registry: &Registry) -> Result<Simulation> {
+        let source = MemorySource::new().with(STRING_DIAGRAM, yaml);
+        Simulation::from_source(source, STRING_DIAGRAM, registry)
+    }
+
+    /// Compile the diagram at `path` of `source` (a [`crate::source::FileSystem`] with a search
+    /// path, a [`MemorySource`] holding it and its subsystem files, ...).
+    pub fn from_source(
+        source: impl DiagramSource + Send + 'static,
+        path: impl AsRef<Path>,
+        registry: &Registry,
+    ) -> Result<Simulation> {
+        let path = path.as_ref().to_path_buf();
+        let model = compile::compile_from(&source, &path, &[], registry, &|_| {})?;
+        Ok(Simulation {
+            source: Box::new(source),
+            path,
+            registry: registry.clone(),
+            overrides: Vec::new(),
+            model,
+            recording: MemoryRecorder::new(),
+            stats: RunStats::default(),
+            last_signals: Vec::new(),
+            recompiles: 0,
+        })
+    }
+
+    /// Run from the start to the diagram's `stop`, keeping the recorded rows.
+    pub fn run(&mut self) -> Result<&MemoryRecorder> {
+        let stop = self.model.options.stop;
+        self.run_until(stop)
+    }
+
+    /// Run from the start to `t` (instead of `stop`), keeping the recorded rows. Each run
+    /// starts again from the start time with every block as built: a run is not resumed.
+    pub fn run_until(&mut self, t: f64) -> Result<&MemoryRecorder> {
+        let mut options = self.model.options.clone();
+        options.stop = t;
+        self.recording = MemoryRecorder::new();
+        self.last_signals.clear();
+        let (stats, end) =
+            sim::simulate_recording(&mut self.model, &options, &mut self.recording)?;
+        self.stats = stats;
+        self.last_signals = end.signals;
+        Ok(&self.recording)
+    }
+
+    /// Forget the last run's rows and values, and put every block back as built.
+    pub fn reset(&mut self) {
+        self.recording = MemoryRecorder::new();
+        self.stats = RunStats::default();
+        self.last_signals.clear();
+        for block in &mut self.model.blocks {
+            block.reset();
+        }
+    }
+
+    /// The rows of the last run (empty before the first).
+    pub fn recording(&self) -> &MemoryRecorder {
+        &self.recording
+    }
+
+    /// A recorded column of the last run, by the name in `record:`.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.recording.column(name)
+    }
+
+    /// The value of any signal (`blk`, `blk.port`, `sub/inner`, ...) where the last run ended.
+    pub fn value(&self, name: &str) -> Option<f64> {
+        let s = self.model.signal(name)?;
+        self.last_signals.get(s).copied()
+    }
+
+    /// Counters of the last run.
+    pub fn stats(&self) -> &RunStats {
+        &self.stats
+    }
+
+    /// Set a top-level parameter (as `--set name=value` does) and rebuild the blocks. When the
+    /// diagram's structure is unchanged (the same blocks, wires, delays and sample times: a
+    /// gain, a setpoint, a seed changed) the new blocks go into the compiled model as it is;
+    /// otherwise it is compiled again. On an error the simulation keeps its previous values.
+    pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<()> {
+        let mut overrides = self.overrides.clone();
+        let text = if value.is_finite() {
+            format!("{value:?}")
+        } else {
+            format!("{value}")
+        };
+        match overrides.iter_mut().find(|(n, _)| n == name) {
+            Some(entry) => entry.1 = text,
+            None => overrides.push((name.to_string(), text)),
+        }
+        let diagram = load::load_from(
+            self.source.as_ref(),
+            &self.path,
+            &overrides,
+            &self.registry,
+            &|_| {},
+        )?;
+        if let Some(diagram) = compile::replace_blocks(&mut self.model, diagram)? {
+            self.model = compile::compile(diagram)?;
+            self.recompiles += 1;
+        }
+        self.overrides = overrides;
+        self.reset();
+        Ok(())
+    }
+
+    /// How many times [`Simulation::set_parameter`] had to compile the diagram again (the
+    /// structure changed).
+    pub fn recompiles(&self) -> usize {
+        self.recompiles
+    }
+
+    /// The compiled model (signal names, blocks, options).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The compiled model, to change its options (`model_mut().options.rtol = 1e-9`).
+    pub fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
+    }
+}
