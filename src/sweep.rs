@@ -29,14 +29,21 @@ use blocksim_engine::sim;
 
 use crate::output::write_atomically;
 
-
 /// Load and compile through the CLI's diagram source (its search path).
+// The engine's error carries its location (see engine/src/lib.rs).
+#[allow(clippy::result_large_err)]
 fn compile_file(
     file: &std::path::Path,
     overrides: &[(String, String)],
     registry: &blocksim_engine::registry::Registry,
 ) -> blocksim_engine::error::Result<blocksim_engine::compile::Model> {
-    compile_from(&blocksim::diagram_source(), file, overrides, registry, &|_| {})
+    compile_from(
+        &blocksim::diagram_source(),
+        file,
+        overrides,
+        registry,
+        &|_| {},
+    )
 }
 
 /// The most runs one sweep may have (a guard against a typo such as `0:1e-9:1`).

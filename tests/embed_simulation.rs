@@ -138,13 +138,22 @@ fn the_cli_searches_lib_path_then_blocksim_path() {
         cmd.arg("check").arg(work.join("top.yaml")).args(args);
         cmd.env_remove("BLOCKSIM_PATH");
         if let Some(p) = env {
-            cmd.env("BLOCKSIM_PATH", std::env::join_paths([dir.join("nowhere"), p.to_path_buf()]).unwrap());
+            cmd.env(
+                "BLOCKSIM_PATH",
+                std::env::join_paths([dir.join("nowhere"), p.to_path_buf()]).unwrap(),
+            );
         }
         let out = cmd.output().unwrap();
-        (out.status.success(), String::from_utf8_lossy(&out.stderr).to_string())
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
     };
     let (ok, err) = check(&[], None);
-    assert!(!ok && err.contains("subsystem file") && err.contains("does not exist"), "{err}");
+    assert!(
+        !ok && err.contains("subsystem file") && err.contains("does not exist"),
+        "{err}"
+    );
     let (ok, err) = check(&["--lib-path".as_ref(), lib.as_os_str()], None);
     assert!(ok, "{err}");
     let (ok, err) = check(&[], Some(&lib));

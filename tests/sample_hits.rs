@@ -17,12 +17,21 @@ fn held(f: impl Fn(f64) -> f64, ts: f64) -> impl Fn(f64) -> f64 {
     move |t| f((t / ts).floor() * ts)
 }
 
-fn assert_column(rec: &blocksim_engine::record::MemoryRecorder, name: &str, exact: impl Fn(f64) -> f64) {
-    let column = rec.column(name).unwrap_or_else(|| panic!("no column {name}"));
+fn assert_column(
+    rec: &blocksim_engine::record::MemoryRecorder,
+    name: &str,
+    exact: impl Fn(f64) -> f64,
+) {
+    let column = rec
+        .column(name)
+        .unwrap_or_else(|| panic!("no column {name}"));
     assert!(!column.is_empty());
     for (&t, &v) in rec.t.iter().zip(column) {
         let want = exact(t);
-        assert!((v - want).abs() <= 1e-12, "{name}({t}) = {v}, expected {want}");
+        assert!(
+            (v - want).abs() <= 1e-12,
+            "{name}({t}) = {v}, expected {want}"
+        );
     }
 }
 
@@ -99,16 +108,18 @@ fn independent_rates_go_in_rate_order() {
 /// output), s - 0.25 after.
 #[test]
 fn a_hold_behind_a_delay_samples_the_delayed_value() {
-    let (rec, _) = run(
-        "simulation: {stop: 2, output_step: 0.25}\nblocks:\n  \
+    let (rec, _) = run("simulation: {stop: 2, output_step: 0.25}\nblocks:\n  \
          s: {type: step, time: 0.25, initial: 0, final: 1}\n  \
          ds: {type: transport_delay, delay: 0.25, in: [s]}\n  \
          zs: {type: zero_order_hold, sample_time: 0.5, in: [ds]}\n  \
          r: {type: ramp}\n  \
          dr: {type: transport_delay, delay: 0.25, initial: -1, in: [r]}\n  \
          zr: {type: zero_order_hold, sample_time: 0.5, in: [dr]}\n\
-         record: [zs, zr]\n",
-    );
+         record: [zs, zr]\n");
     assert_column(&rec, "zs", held(|s| if s < 0.5 { 0.0 } else { 1.0 }, 0.5));
-    assert_column(&rec, "zr", held(|s| if s < 0.25 { -1.0 } else { s - 0.25 }, 0.5));
+    assert_column(
+        &rec,
+        "zr",
+        held(|s| if s < 0.25 { -1.0 } else { s - 0.25 }, 0.5),
+    );
 }

@@ -195,9 +195,19 @@ pub fn compile_from(
 /// Load and compile a diagram given as text (named `diagram.yaml` in messages); it may
 /// include no subsystem file (use [`compile_from`] with a [`crate::source::MemorySource`] for
 /// that).
-pub fn compile_str(yaml: &str, overrides: &[(String, String)], registry: &Registry) -> Result<Model> {
+pub fn compile_str(
+    yaml: &str,
+    overrides: &[(String, String)],
+    registry: &Registry,
+) -> Result<Model> {
     let source = crate::source::MemorySource::new().with(STRING_DIAGRAM, yaml);
-    compile_from(&source, Path::new(STRING_DIAGRAM), overrides, registry, &|_| {})
+    compile_from(
+        &source,
+        Path::new(STRING_DIAGRAM),
+        overrides,
+        registry,
+        &|_| {},
+    )
 }
 
 /// The name a diagram given as a string has in messages.

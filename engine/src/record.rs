@@ -3,6 +3,8 @@
 //! shortest round-trip form (Ryu), so no precision is lost); [`MemoryRecorder`] keeps columns for
 //! tests, sweeps and plots.
 
+#![warn(missing_docs)]
+
 use std::io::{self, Write};
 
 /// Receives the rows of a run.
@@ -24,6 +26,7 @@ pub struct CsvRecorder<W: Write> {
 }
 
 impl<W: Write> CsvRecorder<W> {
+    /// A recorder writing to `out` (buffer it: a row is one `write_all`).
     pub fn new(out: W) -> CsvRecorder<W> {
         CsvRecorder {
             out,
@@ -31,6 +34,7 @@ impl<W: Write> CsvRecorder<W> {
         }
     }
 
+    /// The writer back.
     pub fn into_inner(self) -> W {
         self.out
     }
@@ -71,12 +75,16 @@ impl<W: Write> Recorder for CsvRecorder<W> {
 /// Keeps every row in memory, by column.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MemoryRecorder {
+    /// The recorded names, in column order.
     pub names: Vec<String>,
+    /// The time of each row.
     pub t: Vec<f64>,
+    /// One column per name, a value per row.
     pub columns: Vec<Vec<f64>>,
 }
 
 impl MemoryRecorder {
+    /// An empty recorder.
     pub fn new() -> MemoryRecorder {
         MemoryRecorder::default()
     }

@@ -76,8 +76,7 @@ impl Simulation {
         options.stop = t;
         self.recording = MemoryRecorder::new();
         self.last_signals.clear();
-        let (stats, end) =
-            sim::simulate_recording(&mut self.model, &options, &mut self.recording)?;
+        let (stats, end) = sim::simulate_recording(&mut self.model, &options, &mut self.recording)?;
         self.stats = stats;
         self.last_signals = end.signals;
         Ok(&self.recording)

@@ -475,9 +475,7 @@ impl Tom1aBlock {
                 self.cfg.connect_timeout,
                 max_line,
             )?)),
-            Backend::Serial { device, baud } => {
-                Link::Other(Box::new(serial_open(device, *baud, max_line)?))
-            }
+            Backend::Serial { device, baud } => Link::Other(serial_open(device, *baud, max_line)?),
         };
         if let Some(hello) = self.cfg.protocol.hello.clone() {
             let tr = link.transport();

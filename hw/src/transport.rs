@@ -57,9 +57,11 @@ pub trait ByteStream: Send {
 }
 
 /// How long a write to a serial port may wait for room in the output buffer.
+#[cfg(feature = "serial")]
 const SERIAL_WRITE_TIMEOUT: Duration = Duration::from_millis(500);
 
 /// Has the other end of `fd` hung up (a tty whose pty master or USB device is gone)?
+#[cfg(feature = "serial")]
 fn hung_up(fd: std::os::fd::RawFd) -> bool {
     let mut fds = libc::pollfd {
         fd,
@@ -250,10 +252,12 @@ pub fn tcp_connect(
 }
 
 /// A serial port (the serialport crate's native TTY port).
+#[cfg(feature = "serial")]
 pub struct SerialStream {
     port: serialport::TTYPort,
 }
 
+#[cfg(feature = "serial")]
 impl ByteStream for SerialStream {
     fn read_timeout(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {
         use serialport::SerialPort;
@@ -293,11 +297,8 @@ impl ByteStream for SerialStream {
 }
 
 /// Open a serial device (8N1, no flow control) at `baud`; stale input is discarded.
-pub fn serial_open(
-    device: &str,
-    baud: u32,
-    max_line: usize,
-) -> Result<LineTransport<SerialStream>> {
+#[cfg(feature = "serial")]
+pub fn serial_open(device: &str, baud: u32, max_line: usize) -> Result<Box<dyn Transport>> {
     let port = serialport::new(device, baud)
         .data_bits(serialport::DataBits::Eight)
         .parity(serialport::Parity::None)
@@ -311,11 +312,21 @@ pub fn serial_open(
         })?;
     let mut s = SerialStream { port };
     s.clear_input();
-    Ok(LineTransport::new(
+    Ok(Box::new(LineTransport::new(
         s,
         max_line,
         format!("serial:{device}@{baud}"),
-    ))
+    )))
+}
+
+/// Without the `serial` feature there is no serial support: opening a device is an error that
+/// says so (TCP and the in-process virtual rig still work).
+#[cfg(not(feature = "serial"))]
+pub fn serial_open(device: &str, _baud: u32, _max_line: usize) -> Result<Box<dyn Transport>> {
+    Err(HwError::Serial {
+        device: device.to_string(),
+        message: "this build has no serial support (built without the `serial` feature)".into(),
+    })
 }
 
 /// One end of an in-memory byte pipe (see [`memory_pair`]).
@@ -472,6 +483,20 @@ impl std::fmt::Display for Backend {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Only in a build without serial support (`cargo test -p blocksim-hw --no-default-features`).
+    #[cfg(not(feature = "serial"))]
+    #[test]
+    fn serial_without_the_feature_is_an_error_that_says_so() {
+        let e = serial_open("/dev/ttyUSB0", DEFAULT_BAUD, 64)
+            .err()
+            .expect("no serial support")
+            .to_string();
+        assert!(
+            e.contains("/dev/ttyUSB0") && e.contains("without the `serial` feature"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn backends_parse() {

@@ -1,5 +1,5 @@
-//! Helpers shared by the engine's integration tests: write a diagram to a temporary file,
-//! compile it with the standard registry, run it into memory.
+//! Helpers shared by the engine's integration tests: compile a diagram from a string with the
+//! standard registry, run it into memory; write files for the tests that need them on disk.
 
 #![allow(dead_code)]
 // The engine's error carries its location (see engine/src/lib.rs).
@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use blocksim_engine::compile::{compile_file, Model};
+use blocksim_engine::compile::{compile_str, Model};
 use blocksim_engine::error::Error;
 use blocksim_engine::record::MemoryRecorder;
 use blocksim_engine::sim::{simulate, RunStats};
@@ -30,8 +30,9 @@ pub fn write(name: &str, yaml: &str) -> PathBuf {
     path
 }
 
+/// Compile a diagram given as text (no file written; messages name it `diagram.yaml`).
 pub fn compile(yaml: &str) -> Result<Model, Error> {
-    compile_file(&write("diagram.yaml", yaml), &[], &blocksim::registry())
+    compile_str(yaml, &[], &blocksim::registry())
 }
 
 pub fn run(yaml: &str) -> (MemoryRecorder, RunStats) {
