@@ -50,7 +50,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if first.t != second.t || first.columns.len() != second.columns.len() {
         largest = f64::INFINITY;
     }
-    let y10 = second.at("plant.y", 10.0).ok_or("plant.y is not recorded")?;
+    let y10 = second
+        .at("plant.y", 10.0)
+        .ok_or("plant.y is not recorded")?;
     println!("max |run1 - run2| = {largest}, y(10) = {y10:.12}");
     Ok(())
 }
