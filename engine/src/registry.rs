@@ -2,6 +2,8 @@
 //! ports and parameters. `blocksim blocks` prints it, and [`BlockArgs`] validates a block's fields
 //! against the same list, so the documentation cannot drift from what the code accepts.
 
+#![warn(missing_docs)]
+
 use indexmap::IndexMap;
 
 use crate::block::Block;
@@ -25,6 +27,7 @@ pub enum ParamKind {
 }
 
 impl ParamKind {
+    /// The kind as `blocksim blocks` prints it.
     pub fn describe(self) -> &'static str {
         match self {
             ParamKind::Number => "number",
@@ -39,11 +42,14 @@ impl ParamKind {
 /// One documented parameter of a block type.
 #[derive(Clone, Copy, Debug)]
 pub struct ParamDoc {
+    /// The field's name in YAML.
     pub name: &'static str,
+    /// What kind of value it takes.
     pub kind: ParamKind,
     /// The default, as written in a diagram; `None` when the parameter is required (or when
     /// it is one of a group of alternatives, such as `tf` or `num`/`den`).
     pub default: Option<&'static str>,
+    /// One line of documentation.
     pub doc: &'static str,
 }
 
@@ -61,7 +67,9 @@ pub struct BlockType {
     pub inputs: &'static str,
     /// Output ports, as documentation.
     pub outputs: &'static str,
+    /// The parameters, in listing order.
     pub params: &'static [ParamDoc],
+    /// The constructor from the block's fields.
     pub build: BuildFn,
 }
 
@@ -70,16 +78,19 @@ pub struct BlockType {
 pub struct BuildError {
     /// The parameter at fault, if one is.
     pub param: Option<String>,
+    /// What is wrong, in words.
     pub message: String,
 }
 
 impl BuildError {
+    /// An error about the block as a whole.
     pub fn new(message: impl Into<String>) -> BuildError {
         BuildError {
             param: None,
             message: message.into(),
         }
     }
+    /// An error about one parameter.
     pub fn param(param: &str, message: impl Into<String>) -> BuildError {
         BuildError {
             param: Some(param.to_string()),
@@ -95,6 +106,7 @@ pub struct Registry {
 }
 
 impl Registry {
+    /// An empty registry.
     pub fn new() -> Registry {
         Registry::default()
     }
@@ -104,14 +116,17 @@ impl Registry {
         self.types.insert(block_type.name, block_type);
     }
 
+    /// The type of this name.
     pub fn get(&self, name: &str) -> Option<&BlockType> {
         self.types.get(name)
     }
 
+    /// Every type, in registration order.
     pub fn types(&self) -> impl Iterator<Item = &BlockType> {
         self.types.values()
     }
 
+    /// Every type's name, in registration order.
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
         self.types.keys().copied()
     }
@@ -126,6 +141,7 @@ pub struct BlockArgs<'a> {
 }
 
 impl<'a> BlockArgs<'a> {
+    /// The fields of one block, with the parameters in scope to evaluate them.
     pub fn new(
         block_type: &'a BlockType,
         fields: &'a IndexMap<String, Value>,
