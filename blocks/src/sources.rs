@@ -579,6 +579,7 @@ pub struct UniformNoise {
     pub min: f64,
     pub max: f64,
     pub sample_time: f64,
+    seed: u64,
     rng: SplitMix64,
     value: f64,
 }
@@ -602,10 +603,11 @@ impl UniformNoise {
             min,
             max,
             sample_time,
+            seed,
             rng: SplitMix64::new(seed),
             value: 0.0,
         };
-        noise.value = noise.draw();
+        noise.reset();
         Ok(noise)
     }
 
@@ -643,6 +645,11 @@ impl Block for UniformNoise {
             period: self.sample_time,
             offset: 0.0,
         })
+    }
+    /// The sequence starts again from the seed: a second run draws the same numbers.
+    fn reset(&mut self) {
+        self.rng = SplitMix64::new(self.seed);
+        self.value = self.draw();
     }
     fn update_discrete(
         &mut self,
@@ -808,6 +815,7 @@ pub struct GaussianNoise {
     pub mean: f64,
     pub variance: f64,
     pub sample_time: f64,
+    seed: u64,
     rng: SplitMix64,
     /// The second normal of the last pair, not used yet.
     spare: Option<f64>,
@@ -828,6 +836,7 @@ impl GaussianNoise {
             mean,
             variance,
             sample_time,
+            seed,
             rng: SplitMix64::new(seed),
             spare: None,
             value: 0.0,
@@ -885,6 +894,13 @@ impl Block for GaussianNoise {
             period: self.sample_time,
             offset: 0.0,
         })
+    }
+    /// The sequence starts again from the seed (the spare normal dropped with it): a second
+    /// run draws the same numbers.
+    fn reset(&mut self) {
+        self.rng = SplitMix64::new(self.seed);
+        self.spare = None;
+        self.value = self.draw();
     }
     fn update_discrete(
         &mut self,

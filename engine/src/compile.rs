@@ -75,6 +75,12 @@ pub struct Model {
     pub delay_of: Vec<Option<usize>>,
     /// Discrete blocks and their sample times.
     pub discrete: Vec<(usize, SampleTime)>,
+    /// The order of a sample hit (Simulink's): every block as `(block, index into discrete or
+    /// u32::MAX)`, inputs before readers through direct feedthrough *and* through the inputs
+    /// of discrete blocks (a hold samples what the hold before it put out at the same hit);
+    /// where data do not decide, faster rates first, then the execution order. See
+    /// [`sample_order`].
+    pub sample_order: Vec<(usize, u32)>,
     /// For each block: the delays its output reaches without passing through another delay.
     pub downstream_delays: Vec<Vec<usize>>,
     /// For each block: the delays of `downstream_delays[b]` it reaches through direct
@@ -174,6 +180,39 @@ pub fn compile_file_with(
     compile(load::load_with(path, overrides, registry, edit)?)
 }
 
+/// Load and compile the diagram at `path` of `source` (every file read through it), with
+/// `--set` overrides and `edit` applied to every file's spec (see [`load::load_from`]).
+pub fn compile_from(
+    source: &dyn crate::source::DiagramSource,
+    path: &Path,
+    overrides: &[(String, String)],
+    registry: &Registry,
+    edit: &dyn Fn(&mut crate::spec::DiagramSpec),
+) -> Result<Model> {
+    compile(load::load_from(source, path, overrides, registry, edit)?)
+}
+
+/// Load and compile a diagram given as text (named `diagram.yaml` in messages); it may
+/// include no subsystem file (use [`compile_from`] with a [`crate::source::MemorySource`] for
+/// that).
+pub fn compile_str(
+    yaml: &str,
+    overrides: &[(String, String)],
+    registry: &Registry,
+) -> Result<Model> {
+    let source = crate::source::MemorySource::new().with(STRING_DIAGRAM, yaml);
+    compile_from(
+        &source,
+        Path::new(STRING_DIAGRAM),
+        overrides,
+        registry,
+        &|_| {},
+    )
+}
+
+/// The name a diagram given as a string has in messages.
+pub const STRING_DIAGRAM: &str = "diagram.yaml";
+
 /// Compile a loaded diagram.
 /// For each block, the positive delays its output reaches along wires without passing through
 /// another positive delay (sorted). A traversal per block would be quadratic (a chain of n
@@ -247,6 +286,82 @@ fn downstream_delays(
             set
         })
         .collect()
+}
+
+/// Put the blocks of `diagram` (the same file loaded again with other parameter values) into
+/// `model` without compiling again, when nothing the compiled arrays and orders depend on has
+/// changed: the same blocks with the same types, ports and wires, the same transport delays
+/// and sample times. Returns the diagram back when something has (compile it then). The
+/// options and parameters are taken from the new diagram and checked as compile checks them.
+pub(crate) fn replace_blocks(model: &mut Model, diagram: Diagram) -> Result<Option<Diagram>> {
+    let same = diagram.blocks.len() == model.blocks.len()
+        && diagram.record.len() == model.record.len()
+        && diagram.blocks.iter().enumerate().all(|(b, leaf)| {
+            let info = &model.info[b];
+            let (i0, i1) = (model.input_offset[b], model.input_offset[b + 1]);
+            let wires = leaf.inputs.len() == i1 - i0
+                && leaf
+                    .inputs
+                    .iter()
+                    .zip(&model.input_signal[i0..i1])
+                    .all(|(s, &signal)| model.output_offset[s.block] + s.port == signal);
+            let delay = leaf.block.transport_delay();
+            let same_delay = match model.delay_of[b] {
+                Some(d) => delay.is_some_and(|t| {
+                    t.delay == model.delays[d].delay && t.initial == model.delays[d].initial
+                }),
+                None => delay.is_none(),
+            };
+            let sample_time = model
+                .discrete
+                .iter()
+                .find(|(db, _)| *db == b)
+                .map(|(_, ts)| *ts);
+            info.kind == leaf.kind
+                && info.path == leaf.path
+                && info.ports == leaf.ports
+                && wires
+                && same_delay
+                && leaf.block.sample_time() == sample_time
+        });
+    if !same {
+        return Ok(Some(diagram));
+    }
+    let options = SimOptions::from_spec(
+        &diagram.simulation,
+        &diagram.scope,
+        &diagram.file,
+        &diagram.source,
+    )?;
+    for leaf in &diagram.blocks {
+        check_switching_times(leaf, &options)?;
+    }
+    model.options = options;
+    model.scope = diagram.scope;
+    model.blocks = diagram.blocks.into_iter().map(|leaf| leaf.block).collect();
+    Ok(None)
+}
+
+/// Switching times closer than the run's time resolution cannot be landed on one by one (the
+/// run asks for them lazily; a periodic source shows it in its first two).
+fn check_switching_times(leaf: &load::LeafBlock, options: &SimOptions) -> Result<()> {
+    let in_run = |t: &f64| *t <= options.stop;
+    if let Some(first) = leaf.block.next_breakpoint(options.start).filter(in_run) {
+        if let Some(second) = leaf.block.next_breakpoint(first).filter(in_run) {
+            let resolution = 1e-12 * options.stop.abs().max(options.start.abs()).max(1.0);
+            if second - first < resolution {
+                return Err(Error::Block {
+                    at: leaf.at.clone(),
+                    block: leaf.path.clone(),
+                    param: None,
+                    message: format!(
+                        "switching times {first:?} and {second:?} are closer than the time resolution of this run ({resolution:e}): its period is too small for the horizon"
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 pub fn compile(diagram: Diagram) -> Result<Model> {
@@ -400,25 +515,10 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
             }
             discrete.push((b, ts));
         }
-        // Switching times closer than the run's time resolution cannot be landed on one by one
-        // (the run asks for them lazily; a periodic source shows it in its first two).
-        let in_run = |t: &f64| *t <= options.stop;
-        if let Some(first) = leaf.block.next_breakpoint(options.start).filter(in_run) {
-            if let Some(second) = leaf.block.next_breakpoint(first).filter(in_run) {
-                let resolution = 1e-12 * options.stop.abs().max(options.start.abs()).max(1.0);
-                if second - first < resolution {
-                    return Err(Error::Block {
-                        at: leaf.at.clone(),
-                        block: leaf.path.clone(),
-                        param: None,
-                        message: format!(
-                            "switching times {first:?} and {second:?} are closer than the time resolution of this run ({resolution:e}): its period is too small for the horizon"
-                        ),
-                    });
-                }
-            }
-        }
+        check_switching_times(leaf, &options)?;
     }
+
+    let sample_order = sample_order(&diagram.blocks, &order, &discrete);
 
     // Which delays each block's output reaches, stopping at delays.
     // Blocks are visited in index order, so a repeated consumer is always the last one pushed
@@ -502,6 +602,7 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         delays,
         delay_of,
         discrete,
+        sample_order,
         downstream_delays: downstream,
         sharp_downstream_delays: sharp_downstream,
         record,
@@ -509,6 +610,101 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
         signal_owner,
         plot: diagram.plot,
     })
+}
+
+/// The order blocks take a sample hit in: Simulink's "outputs of every block in execution
+/// order, then the updates", where a discrete block's [`Block::update_discrete`] is its output
+/// at the hit. A topological order (Kahn's) of the direct-feedthrough edges plus every input
+/// edge of a discrete block, so a zero-order hold behind another samples the other's new
+/// value, not the one it held before. Among blocks ready together: the shorter sample period
+/// first (Simulink's rate order; continuous blocks count as period 0), then the execution
+/// order. A discrete block in a loop with blocks of direct feedthrough only (a hold feeding
+/// back to itself through a gain) closes a cycle of these edges; the feedthrough edges alone
+/// have none (compile refused the algebraic loop), so a remaining block whose feedthrough
+/// inputs are all done exists, and it is a discrete block: the one first in the same priority
+/// goes next, reading the values its loop had before the hit (a unit delay around the loop,
+/// as a hold there always was). Time O(n log n) in the blocks and wires.
+fn sample_order(
+    blocks: &[load::LeafBlock],
+    order: &[usize],
+    discrete: &[(usize, SampleTime)],
+) -> Vec<(usize, u32)> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let nb = blocks.len();
+    let mut discrete_of = vec![u32::MAX; nb];
+    let mut period = vec![0u64; nb];
+    for (k, (b, ts)) in discrete.iter().enumerate() {
+        discrete_of[*b] = k as u32;
+        // Positive finite floats order as their bit patterns.
+        period[*b] = ts.period.to_bits();
+    }
+    let mut position = vec![0usize; nb];
+    for (i, &b) in order.iter().enumerate() {
+        position[b] = i;
+    }
+    // Edges source -> consumer: (consumer, through feedthrough?).
+    let mut consumers: Vec<Vec<(usize, bool)>> = vec![Vec::new(); nb];
+    let mut waiting_all = vec![0usize; nb];
+    let mut waiting_feedthrough = vec![0usize; nb];
+    for (b, leaf) in blocks.iter().enumerate() {
+        let sampled = discrete_of[b] != u32::MAX;
+        for (i, s) in leaf.inputs.iter().enumerate() {
+            let feedthrough = leaf.ports.feedthrough.get(i).copied().unwrap_or(true);
+            if feedthrough || sampled {
+                consumers[s.block].push((b, feedthrough));
+                waiting_all[b] += 1;
+                waiting_feedthrough[b] += usize::from(feedthrough);
+            }
+        }
+    }
+    let key = |b: usize| Reverse((period[b], position[b], b));
+    let mut ready = BinaryHeap::with_capacity(nb);
+    // Blocks whose feedthrough inputs are all done (candidates to break a cycle).
+    let mut fallback = BinaryHeap::new();
+    for b in 0..nb {
+        if waiting_all[b] == 0 {
+            ready.push(key(b));
+        } else if waiting_feedthrough[b] == 0 {
+            fallback.push(key(b));
+        }
+    }
+    let mut done = vec![false; nb];
+    let mut result = Vec::with_capacity(nb);
+    while result.len() < nb {
+        let next = match ready.pop() {
+            Some(Reverse((_, _, b))) => b,
+            None => match fallback.pop() {
+                Some(Reverse((_, _, b))) => b,
+                // Not reached (the feedthrough graph is acyclic); the rest follow below.
+                None => break,
+            },
+        };
+        if std::mem::replace(&mut done[next], true) {
+            continue;
+        }
+        result.push((next, discrete_of[next]));
+        for &(c, feedthrough) in &consumers[next] {
+            if done[c] {
+                continue;
+            }
+            waiting_all[c] -= 1;
+            if feedthrough {
+                waiting_feedthrough[c] -= 1;
+            }
+            if waiting_all[c] == 0 {
+                ready.push(key(c));
+            } else if feedthrough && waiting_feedthrough[c] == 0 {
+                fallback.push(key(c));
+            }
+        }
+    }
+    for &b in order {
+        if !done[b] {
+            result.push((b, discrete_of[b]));
+        }
+    }
+    result
 }
 
 /// One cycle through the nodes of a strongly connected component, in edge order. `in_scc` is

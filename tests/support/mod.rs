@@ -1,5 +1,5 @@
-//! Helpers shared by the engine's integration tests: write a diagram to a temporary file,
-//! compile it with the standard registry, run it into memory.
+//! Helpers shared by the engine's integration tests: compile a diagram from a string with the
+//! standard registry, run it into memory; write files for the tests that need them on disk.
 
 #![allow(dead_code)]
 // The engine's error carries its location (see engine/src/lib.rs).
@@ -8,15 +8,36 @@
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use blocksim_engine::compile::{compile_file, Model};
+use blocksim_engine::compile::{compile_file, compile_str, Model};
 use blocksim_engine::error::Error;
 use blocksim_engine::record::MemoryRecorder;
 use blocksim_engine::sim::{simulate, RunStats};
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
+static REMOVE_AT_EXIT: std::sync::Once = std::sync::Once::new();
+
+/// Removes this process's `blocksim-test-PID-*` directories when the test binary exits (the
+/// harness returns from `main`, so `atexit` handlers run): a test's files outlive the test,
+/// for reading after a failure, but not the run.
+extern "C" fn remove_own_dirs() {
+    let prefix = format!("blocksim-test-{}-", std::process::id());
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        if entry.file_name().to_string_lossy().starts_with(&prefix) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
 
 /// A fresh directory for one test's files.
 pub fn temp_dir() -> PathBuf {
+    REMOVE_AT_EXIT.call_once(|| {
+        // SAFETY: registering a plain `extern "C" fn()` that touches no Rust state torn down
+        // before exit handlers run (it only reads the environment and the file system).
+        unsafe { libc::atexit(remove_own_dirs) };
+    });
     let n = COUNTER.fetch_add(1, Ordering::SeqCst);
     let dir = std::env::temp_dir().join(format!("blocksim-test-{}-{n}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -30,8 +51,9 @@ pub fn write(name: &str, yaml: &str) -> PathBuf {
     path
 }
 
+/// Compile a diagram given as text (no file written; messages name it `diagram.yaml`).
 pub fn compile(yaml: &str) -> Result<Model, Error> {
-    compile_file(&write("diagram.yaml", yaml), &[], &blocksim::registry())
+    compile_str(yaml, &[], &blocksim::registry())
 }
 
 /// Compile and run the diagram file at `path` (for diagrams that need files of their own
