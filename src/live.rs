@@ -23,6 +23,9 @@ pub struct LiveArgs {
     /// Point every `tom1a` block at this rig: sim, serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT.
     #[arg(long, value_name = "BACKEND")]
     pub rig: Option<String>,
+    /// Set the `dialect` of every `tom1a` block: tom1a (the templates) or udaq28lt.
+    #[arg(long, value_name = "DIALECT")]
+    pub dialect: Option<String>,
     /// Write the run log of the diagram's `tom1a` block here, whatever its backend (the sim
     /// backend writes none unless asked); replaces the block's `log:`.
     #[arg(long, value_name = "FILE")]
@@ -58,8 +61,12 @@ impl LiveArgs {
                     .to_string(),
             ),
         };
+        if let Some(d) = &self.dialect {
+            blocksim_hw::cli::dialect_protocol(d).map_err(|e| format!("--dialect {d}: {e}"))?;
+        }
         Ok(RigEdit {
             backend: self.rig.clone(),
+            dialect: self.dialect.clone(),
             changed: Cell::new(0),
             log,
             logged: Cell::new(0),
@@ -72,6 +79,7 @@ impl LiveArgs {
 /// file of the diagram, and notes the run logs the blocks will write.
 pub struct RigEdit {
     backend: Option<String>,
+    dialect: Option<String>,
     changed: Cell<usize>,
     log: Option<String>,
     /// Blocks given `--log`.
@@ -85,6 +93,9 @@ impl RigEdit {
             if let Ok(n) = blocksim_hw::cli::set_rig_backend(spec, backend) {
                 self.changed.set(self.changed.get() + n);
             }
+        }
+        if let Some(dialect) = &self.dialect {
+            blocksim_hw::cli::set_rig_dialect(spec, dialect);
         }
         if let Some(log) = &self.log {
             let n = blocksim_hw::cli::set_run_log(spec, log);
@@ -227,9 +238,26 @@ pub enum RigCommand {
         /// Rig time per wall-clock second.
         #[arg(long, default_value = "1")]
         speed: String,
-        /// Fan level of the safe state, %.
-        #[arg(long = "safe-fan", default_value = "100")]
-        safe_fan: f64,
+        /// The protocol: `tom1a` (hw/PROTOCOL.md's default templates) or `udaq28lt` (the
+        /// uDAQ28/LT: `S<int>,<int>,<int>` commands 0..255, six raw integers in reply, with
+        /// the default scale, order and calibration).
+        #[arg(long, value_name = "DIALECT", default_value = "tom1a")]
+        dialect: String,
+        /// Fan level of the safe state, % (default 100; udaq28lt: 0, its `S0,0,0`).
+        #[arg(long = "safe-fan")]
+        safe_fan: Option<f64>,
+        /// Seed of the measurement noise (same seed, same noise).
+        #[arg(long, default_value = "1")]
+        seed: u64,
+        /// Measurement noise: true or false (readings stay quantized).
+        #[arg(long, value_name = "true|false", default_value = "true", action = clap::ArgAction::Set)]
+        noise: bool,
+        /// Ambient temperature, °C.
+        #[arg(long, value_name = "DEGC", default_value = "25")]
+        ambient: f64,
+        /// Initial temperature, °C (default: the ambient).
+        #[arg(long = "initial-temperature", value_name = "DEGC")]
+        initial_temperature: Option<f64>,
         /// Drop a TCP client that sends nothing for this many seconds (wall time), so that it
         /// cannot lock other clients out; the rig's watchdog has made it safe long before.
         #[arg(long = "idle-timeout", value_name = "SECONDS", default_value = "10")]
@@ -243,19 +271,39 @@ pub fn rig_command(args: &RigArgs) -> Result<(), String> {
             tcp,
             pty,
             speed,
+            dialect,
             safe_fan,
+            seed,
+            noise,
+            ambient,
+            initial_temperature,
             idle_timeout,
         } => {
             let speed = blocksim_hw::cli::parse_speed(speed).map_err(|e| e.to_string())?;
             let idle_timeout = parse_idle_timeout(idle_timeout)?;
-            if !(0.0..=100.0).contains(safe_fan) {
+            let protocol = blocksim_hw::cli::dialect_protocol(dialect)
+                .map_err(|e| format!("--dialect {dialect}: {e}"))?;
+            let safe_fan = safe_fan.unwrap_or(if protocol.udaq.is_some() { 0.0 } else { 100.0 });
+            if !(0.0..=100.0).contains(&safe_fan) {
                 return Err(format!("--safe-fan {safe_fan}: must lie in [0, 100] %"));
             }
+            let model = blocksim_hw::model::ModelParams {
+                seed: *seed,
+                noise: *noise,
+                ambient: *ambient,
+                initial_temperature: *initial_temperature,
+                ..Default::default()
+            };
+            model
+                .validate()
+                .map_err(|e| format!("--ambient/--initial-temperature: {e}"))?;
             blocksim_hw::install_stop_signal_handler().map_err(|e| e.to_string())?;
             let options = blocksim_hw::RigOptions {
                 speed,
-                safe_fan: *safe_fan,
+                safe_fan,
                 idle_timeout,
+                model,
+                protocol,
                 ..Default::default()
             };
             let mut server = if *pty {

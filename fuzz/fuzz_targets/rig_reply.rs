@@ -45,8 +45,10 @@ fuzz_target!(|data: &[u8]| {
         assert!(line.len() <= max_line, "a line of {} bytes", line.len());
         assert!(!line.contains(&b'\n'));
         let _ = protocol.error_message(line);
-        if let Ok(v) = protocol.parse_reply(line) {
-            assert!(v.iter().all(|x| x.is_finite()), "{v:?}");
+        if let Ok(v6) = protocol.parse_reply(line) {
+            assert!(v6.iter().all(|x| x.is_finite()), "{v6:?}");
+            // The template dialect fills the first three readings.
+            let v = [v6[0], v6[1], v6[2]];
             let written = reply.format(v);
             let again = reply
                 .parse(written.as_bytes())

@@ -34,13 +34,24 @@ use crate::rig::{spawn_sim, RigHandle, RigOptions, RigStatus, SimRig};
 use crate::runlog::RunLog;
 use crate::signals::{stop_cause, stop_requested};
 use crate::transport::{serial_open, tcp_connect, Backend, Transport};
+use crate::udaq;
 
 const INPUTS: [&str; 3] = ["bulb", "fan", "led"];
+/// The outputs of every dialect: the first three of [`udaq::READINGS`]; the `udaq28lt`
+/// dialect has all six.
 const OUTPUTS: [&str; 3] = ["temperature", "light", "fan_speed"];
 
 fn ports() -> Ports {
     Ports::new(&INPUTS, &OUTPUTS).with_feedthrough(false)
 }
+
+fn udaq_ports() -> Ports {
+    Ports::new(&INPUTS, &udaq::READINGS).with_feedthrough(false)
+}
+
+/// The virtual rig's fan current per percent of fan command, in the unit of the `fan_current`
+/// calibration (the physics model has no current; a fan's current follows its drive).
+pub const FAN_CURRENT_PER_PERCENT: f64 = 0.4;
 
 fn check_inputs(t: f64, u: &[f64]) -> Result<[f64; 3], String> {
     let mut v = [0.0; 3];
@@ -81,6 +92,7 @@ pub fn physics_linear_model(
     u: &[f64],
     limits: (f64, f64),
     source: &str,
+    udaq_outputs: bool,
 ) -> LinearModel {
     let jac = p.jacobian(x);
     let mut g = [0.0; 3];
@@ -94,8 +106,11 @@ pub fn physics_linear_model(
         modes.push("light reading clamped".into());
     }
     // n = 4 states; m = 4 inputs [bulb, fan, led, z]; p = 4 outputs [temperature, light,
-    // fan_speed, v], with v the applied bulb and z = v delayed.
-    let (n, m, p_out) = (4, 4, 4);
+    // fan_speed, v], with v the applied bulb and z = v delayed. The udaq28lt dialect's
+    // outputs come before v: its filtered channels as their raw ones (the rig's filter is
+    // not modelled: unit gain, like the hold), its fan current proportional to the fan.
+    let extra = if udaq_outputs { 3 } else { 0 };
+    let (n, m, p_out) = (4, 4, 4 + extra);
     let mut b = vec![0.0; n * m];
     for i in 0..n {
         for j in 0..3 {
@@ -104,11 +119,19 @@ pub fn physics_linear_model(
         b[i * m + 3] = jac.b_delayed[i];
     }
     let mut c = vec![0.0; p_out * n];
-    for (r, row) in jac.c.iter().enumerate() {
+    for (r, row) in jac.c.iter().take(3).enumerate() {
         c[r * n..(r + 1) * n].copy_from_slice(row);
     }
+    if udaq_outputs {
+        for (r, from) in [(3, 0), (4, 1)] {
+            c[r * n..(r + 1) * n].copy_from_slice(&jac.c[from]);
+        }
+    }
     let mut d = vec![0.0; p_out * m];
-    d[3 * m] = g[0];
+    d[(3 + extra) * m] = g[0];
+    if udaq_outputs {
+        d[5 * m + 1] = FAN_CURRENT_PER_PERCENT * g[1];
+    }
     LinearModel {
         a: jac.a.iter().flatten().copied().collect(),
         b,
@@ -192,6 +215,7 @@ impl Block for Tom1aModelBlock {
             u,
             (0.0, 100.0),
             "physics model",
+            false,
         ))
     }
 
@@ -232,6 +256,14 @@ pub struct Tom1aConfig {
     /// Reply lines that answered no command tolerated in a run (see [`Tom1aBlock`]); one
     /// more ends the run with [`HwError::OutOfSync`].
     pub max_out_of_sync: u64,
+    /// Malformed reply lines retried per sample (the command sent again), each counted; one
+    /// more ends the run. The `udaq28lt` dialect's default is the C driver's 20.
+    pub max_retries: u64,
+    /// Plausibility hold (`udaq28lt`): a temperature reading that moves more than
+    /// `[0]` °C, or a light reading more than `[1]` %, from one sample to the next is held at
+    /// its last value, counted and reported; [`MAX_HELD_IN_A_ROW`] held samples in a row end
+    /// the run. `None`: no hold.
+    pub max_jump: Option<[f64; 2]>,
     /// Run log (CSV, one flushed line per sample).
     pub log: Option<PathBuf>,
     /// The virtual rig of the `sim` backend, used as given (the `tom1a` block type gives it
@@ -250,6 +282,8 @@ impl Default for Tom1aConfig {
             limits: (0.0, 100.0),
             protocol: Protocol::default(),
             max_out_of_sync: DEFAULT_MAX_OUT_OF_SYNC,
+            max_retries: 0,
+            max_jump: None,
             log: None,
             sim: RigOptions::default(),
         }
@@ -275,6 +309,10 @@ impl Link {
 /// is not doing one request, one reply.
 pub const DEFAULT_MAX_OUT_OF_SYNC: u64 = 10;
 
+/// Held samples in a row (plausibility hold) that end the run: a reading that jumped and
+/// stays there is no glitch but a sensor fault or a wrong calibration.
+pub const MAX_HELD_IN_A_ROW: u32 = 10;
+
 /// Which exchange with the rig: a sample, or the safe state at the end.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Exchange {
@@ -296,7 +334,15 @@ enum Exchange {
 pub struct Tom1aBlock {
     cfg: Tom1aConfig,
     link: Option<Link>,
-    out: [f64; 3],
+    /// The readings held, in [`udaq::READINGS`] order (the template dialect uses three).
+    out: [f64; 6],
+    /// Malformed replies retried (the command sent again), in the run.
+    retried: u64,
+    /// Samples with a reading held by the plausibility rule, in the run and in a row.
+    held: u64,
+    held_in_a_row: u32,
+    /// The last plausible readings (the plausibility rule compares with them).
+    last_good: Option<[f64; 6]>,
     last_sent: Option<[f64; 3]>,
     clamped: u64,
     samples: u64,
@@ -353,7 +399,11 @@ impl Tom1aBlock {
         Ok(Tom1aBlock {
             cfg,
             link: None,
-            out: [0.0; 3],
+            out: [0.0; 6],
+            retried: 0,
+            held: 0,
+            held_in_a_row: 0,
+            last_good: None,
             last_sent: None,
             clamped: 0,
             samples: 0,
@@ -380,6 +430,16 @@ impl Tom1aBlock {
     /// Samples that had at least one command clamped to the limits.
     pub fn clamp_count(&self) -> u64 {
         self.clamped
+    }
+
+    /// Malformed replies retried so far.
+    pub fn retried_count(&self) -> u64 {
+        self.retried
+    }
+
+    /// Samples so far with a reading held by the plausibility rule.
+    pub fn held_count(&self) -> u64 {
+        self.held
     }
 
     /// Completed exchanges.
@@ -450,11 +510,11 @@ impl Tom1aBlock {
         }
         let max_line = self.cfg.protocol.max_line;
         let backend = if self.offline {
-            &Backend::Sim
+            Backend::Sim
         } else {
-            &self.cfg.backend
+            self.cfg.backend.clone()
         };
-        let mut link = match backend {
+        let mut link = match &backend {
             Backend::Sim => {
                 let sim = spawn_sim(self.cfg.sim.clone())?;
                 sim.clock.set(t);
@@ -527,6 +587,8 @@ impl Tom1aBlock {
                     }
                 }
             }
+        } else if self.cfg.protocol.udaq.is_some() {
+            self.flush(link.transport())?;
         }
         let who = format!(
             "# connected to {backend} ({})\n",
@@ -537,9 +599,59 @@ impl Tom1aBlock {
         self.check_log()
     }
 
+    /// The `udaq28lt` dialect's start (the C driver's flush): the safe command, repeated every
+    /// 0.5 s until a well-formed six-field reply comes or `connect_timeout` ends (the device
+    /// may still be booting). It has no identify line: the identity is the dialect and the
+    /// first reply.
+    fn flush(&mut self, tr: &mut dyn Transport) -> Result<(), HwError> {
+        let safe = self
+            .cfg
+            .protocol
+            .format_command(0.0, self.cfg.safe_fan, 0.0);
+        let deadline = Instant::now() + self.cfg.connect_timeout;
+        let mut sent = 0u32;
+        let mut last_bad: Option<String> = None;
+        loop {
+            if stop_requested() {
+                return Err(HwError::Stopped { by: stop_cause() });
+            }
+            tr.write_line(&safe)?;
+            sent += 1;
+            let resend = (Instant::now() + Duration::from_millis(500)).min(deadline);
+            loop {
+                match read_line_before(tr, resend, Exchange::Sample) {
+                    Ok(line) => match self.cfg.protocol.parse_reply(&line) {
+                        Ok(_) => {
+                            self.identity = Some(format!(
+                                "udaq28lt dialect, no identify line; first reply {:?}",
+                                excerpt(&line)
+                            ));
+                            self.unanswered_hellos = sent - 1;
+                            return Ok(());
+                        }
+                        Err(e) => last_bad = Some(e.to_string()),
+                    },
+                    Err(HwError::LineTooLong { .. }) => {}
+                    Err(HwError::Timeout { .. }) if Instant::now() < deadline => break,
+                    Err(HwError::Timeout { .. }) => {
+                        return Err(HwError::Timeout {
+                            what: format!(
+                                "{}: no six-field reply to the udaq28lt start command {safe:?}; is the device on, the baud rate (256000) right and the dialect the firmware's?{}",
+                                tr.describe(),
+                                last_bad.map(|m| format!("; the last line: {m}")).unwrap_or_default()
+                            ),
+                            after: self.cfg.connect_timeout,
+                        });
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+        }
+    }
+
     /// Send `line` and wait at most `timeout` for its reply. Every line already received is
     /// stray first (counted, see [`Tom1aBlock`]); a sample is refused when there are too many.
-    fn exchange(&mut self, line: &str, kind: Exchange) -> Result<[f64; 3], HwError> {
+    fn exchange(&mut self, line: &str, kind: Exchange) -> Result<[f64; 6], HwError> {
         let timeout = self.cfg.timeout;
         let link = self
             .link
@@ -552,9 +664,8 @@ impl Tom1aBlock {
             Err(_) if kind == Exchange::SafeState => Vec::new(),
             Err(e) => return Err(e),
         };
-        let want = self.cfg.protocol.hello_reply.as_bytes();
         for l in stale {
-            if self.unanswered_hellos > 0 && !want.is_empty() && l.starts_with(want) {
+            if self.unanswered_hellos > 0 && answers_a_hello(&self.cfg.protocol, &l) {
                 self.unanswered_hellos -= 1;
             } else if let Some(msg) = self
                 .cfg
@@ -601,8 +712,7 @@ impl Tom1aBlock {
             // A slow firmware answers every hello the handshake repeated: skip those answers.
             if parsed.is_err()
                 && self.unanswered_hellos > 0
-                && !want.is_empty()
-                && reply.starts_with(want)
+                && answers_a_hello(&self.cfg.protocol, &reply)
             {
                 self.unanswered_hellos -= 1;
                 continue;
@@ -634,6 +744,44 @@ impl Tom1aBlock {
         out
     }
 
+    /// The plausibility hold ([`Tom1aConfig::max_jump`]): a temperature or light channel
+    /// that jumped from its last plausible value keeps that value.
+    fn plausible(&mut self, t: f64, mut r: [f64; 6]) -> Result<[f64; 6], HwError> {
+        let (Some([jt, jl]), Some(last)) = (self.cfg.max_jump, self.last_good) else {
+            self.last_good = Some(r);
+            return Ok(r);
+        };
+        let mut jumped = Vec::new();
+        for (i, limit) in [(0, jt), (3, jt), (1, jl), (4, jl)] {
+            if (r[i] - last[i]).abs() > limit {
+                jumped.push(format!(
+                    "`{}` {} -> {} (more than {limit})",
+                    udaq::READINGS[i],
+                    last[i],
+                    r[i]
+                ));
+                r[i] = last[i];
+            }
+        }
+        if jumped.is_empty() {
+            self.held_in_a_row = 0;
+        } else {
+            self.held += 1;
+            self.held_in_a_row += 1;
+            let what = jumped.join(", ");
+            self.log_line(&format!(
+                "# implausible jump at t = {t} s, last value held: {what}\n"
+            ));
+            if self.held_in_a_row >= MAX_HELD_IN_A_ROW {
+                return Err(HwError::Implausible(format!(
+                    "{MAX_HELD_IN_A_ROW} samples in a row jumped from the last plausible reading (the last: {what}): a sensor fault, a wrong calibration or a wrong reply order, not a glitch"
+                )));
+            }
+        }
+        self.last_good = Some(r);
+        Ok(r)
+    }
+
     fn sample(&mut self, t: f64, u: &[f64]) -> Result<(), HwError> {
         if stop_requested() {
             return Err(HwError::Stopped { by: stop_cause() });
@@ -647,13 +795,35 @@ impl Tom1aBlock {
                 return Err(HwError::Stopped { by: stop_cause() });
             }
         }
-        let cmd = self.clamp(t, v);
+        let mut cmd = self.clamp(t, v);
+        if let Some(u) = &self.cfg.protocol.udaq {
+            // What the wire carries: the integer's percent (the log holds what was sent).
+            cmd = cmd.map(|x| f64::from(u.to_wire(x)) / u.scale);
+        }
         if let Some(Link::Sim(s)) = &self.link {
             s.clock.set(t);
         }
         let line = self.cfg.protocol.format_command(cmd[0], cmd[1], cmd[2]);
-        let sent_at = Instant::now();
-        let r = self.exchange(&line, Exchange::Sample)?;
+        let mut sent_at = Instant::now();
+        let mut attempts = 0;
+        let r = loop {
+            match self.exchange(&line, Exchange::Sample) {
+                // A line garbled on the wire: ask again (the set command is idempotent).
+                Err(e @ (HwError::Protocol { .. } | HwError::LineTooLong { .. }))
+                    if attempts < self.cfg.max_retries =>
+                {
+                    attempts += 1;
+                    self.retried += 1;
+                    self.log_line(&format!(
+                        "# malformed reply at t = {t} s, command sent again ({attempts} of at most {}): {e}\n",
+                        self.cfg.max_retries
+                    ));
+                    sent_at = Instant::now();
+                }
+                other => break other?,
+            }
+        };
+        let r = self.plausible(t, r)?;
         let latency = sent_at.elapsed().as_secs_f64();
         let (wall0, t0) = *self.first.get_or_insert((sent_at, t));
         let wall = sent_at.duration_since(wall0).as_secs_f64();
@@ -673,6 +843,15 @@ impl Tom1aBlock {
         );
         self.log_line(&row);
         self.check_log()
+    }
+}
+
+/// Is `line` the late answer to a repeated hello (or `udaq28lt` start command)?
+fn answers_a_hello(p: &Protocol, line: &[u8]) -> bool {
+    let want = p.hello_reply.as_bytes();
+    match (&p.hello, &p.udaq) {
+        (None, Some(_)) => p.parse_reply(line).is_ok(),
+        _ => !want.is_empty() && line.starts_with(want),
     }
 }
 
@@ -702,7 +881,11 @@ fn read_line_before(
 
 impl Block for Tom1aBlock {
     fn ports(&self) -> Ports {
-        ports()
+        if self.cfg.protocol.udaq.is_some() {
+            udaq_ports()
+        } else {
+            ports()
+        }
     }
 
     fn output(&self, _t: f64, _x: &[f64], _u: &[f64], y: &mut [f64]) {
@@ -746,7 +929,7 @@ impl Block for Tom1aBlock {
             }
             (None, Some(state)) => (state, source),
             _ if self.samples > 0 => {
-                let [temperature, light, rpm] = self.out;
+                let [temperature, light, rpm, ..] = self.out;
                 (
                     p.state_at(temperature - p.ambient, rpm.max(0.0), light),
                     format!("{source}, at the state its last readings imply"),
@@ -754,7 +937,14 @@ impl Block for Tom1aBlock {
             }
             _ => (p.rest_state(), source),
         };
-        Some(physics_linear_model(p, &state, u, self.cfg.limits, &source))
+        Some(physics_linear_model(
+            p,
+            &state,
+            u,
+            self.cfg.limits,
+            &source,
+            self.cfg.protocol.udaq.is_some(),
+        ))
     }
 
     /// Serve the configured model in-process from now on: no port, no connection, no run log.
@@ -790,6 +980,18 @@ impl Block for Tom1aBlock {
             console::line(&format!(
                 "warning: tom1a: {} of {} samples had commands clamped to [{lo}, {hi}]",
                 self.clamped, self.samples
+            ));
+        }
+        if self.retried > 0 {
+            console::line(&format!(
+                "warning: tom1a: {} malformed reply lines were retried (at most {} per sample)",
+                self.retried, self.cfg.max_retries
+            ));
+        }
+        if self.held > 0 {
+            console::line(&format!(
+                "warning: tom1a: {} of {} samples had a reading held at its last value after an implausible jump (see the run log)",
+                self.held, self.samples
             ));
         }
         if self.out_of_sync > 0 {
@@ -933,6 +1135,52 @@ fn run_log_path(args: &BlockArgs, backend: &Backend) -> Result<Option<PathBuf>, 
     Ok(log.filter(|_| sim_log || *backend != Backend::Sim))
 }
 
+/// The fields of `dialect: udaq28lt` only.
+const UDAQ_FIELDS: [&str; 8] = [
+    "scale",
+    "command_order",
+    "reply_order",
+    "cal_temperature",
+    "cal_light",
+    "cal_fan_current",
+    "cal_fan_speed",
+    "max_jump",
+];
+
+fn udaq_dialect(args: &BlockArgs) -> Result<udaq::Udaq, BuildError> {
+    let scale = args.finite_or("scale", udaq::DEFAULT_SCALE)?;
+    if !(scale > 0.0 && scale <= 1e6) {
+        return Err(BuildError::param(
+            "scale",
+            format!("`scale` (command integers per percent) must be > 0, got {scale}; the drivers use 2.55 (100 % = 255)"),
+        ));
+    }
+    let command_order = match args.text("command_order")? {
+        None => [0, 1, 2],
+        Some(t) => udaq::parse_order("command_order", t, &INPUTS)
+            .map_err(|e| BuildError::param("command_order", e.to_string()))?,
+    };
+    let reply_order = match args.text("reply_order")? {
+        None => udaq::DEFAULT_REPLY_ORDER,
+        Some(t) => udaq::parse_order("reply_order", t, &udaq::READINGS)
+            .map_err(|e| BuildError::param("reply_order", e.to_string()))?,
+    };
+    let mut calibration = udaq::Udaq::default().calibration;
+    for (q, quantity) in udaq::QUANTITIES.iter().enumerate() {
+        let field = format!("cal_{quantity}");
+        if let Some(text) = args.text(&field)? {
+            calibration[q] = udaq::Calibration::new(quantity, text)
+                .map_err(|e| BuildError::param(&field, e.to_string()))?;
+        }
+    }
+    Ok(udaq::Udaq {
+        scale,
+        command_order,
+        reply_order,
+        calibration,
+    })
+}
+
 fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
     let backend = Backend::parse(args.text("backend")?.unwrap_or("sim"))
         .map_err(|e| BuildError::param("backend", e.to_string()))?;
@@ -953,8 +1201,43 @@ fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
             format!("`max_line` must be a whole number in 16..=65536, got {max_line}"),
         ));
     }
+    let udaq = match args.text("dialect")?.unwrap_or("tom1a") {
+        "tom1a" => {
+            for name in UDAQ_FIELDS {
+                if args.value(name).is_some() {
+                    return Err(BuildError::param(
+                        name,
+                        format!("`{name}` belongs to `dialect: udaq28lt`; the tom1a dialect is described by `command:` and `reply:` templates"),
+                    ));
+                }
+            }
+            None
+        }
+        "udaq28lt" => Some(udaq_dialect(args)?),
+        other => {
+            return Err(BuildError::param(
+                "dialect",
+                format!("unknown dialect `{other}`; valid: `tom1a` (the templates of hw/PROTOCOL.md) or `udaq28lt` (the DIGICON uDAQ28/LT: integer commands, six raw readings)"),
+            ))
+        }
+    };
+    if udaq.is_some() {
+        for name in ["command", "reply"] {
+            if args.value(name).is_some() {
+                return Err(BuildError::param(
+                    name,
+                    format!("`dialect: udaq28lt` has no `{name}:` template: its lines are fixed (`command_order`, `reply_order`, `scale` and the `cal_*` fields configure them)"),
+                ));
+            }
+        }
+    }
+    // The uDAQ28/LT has no identify line and no error line.
+    let default_hello = udaq.is_none().then(|| protocol::DEFAULT_HELLO.to_string());
+    let default_error = udaq
+        .is_none()
+        .then(|| protocol::DEFAULT_ERROR_PREFIX.to_string());
     let hello = match args.text("hello")? {
-        None => Some(protocol::DEFAULT_HELLO.to_string()),
+        None => default_hello,
         Some("") => None,
         Some(s) => Some(s.to_string()),
     };
@@ -967,11 +1250,26 @@ fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
             .unwrap_or(protocol::DEFAULT_HELLO_REPLY)
             .to_string(),
         error_prefix: match args.text("error_prefix")? {
-            None => Some(protocol::DEFAULT_ERROR_PREFIX.to_string()),
+            None => default_error,
             Some("") => None,
             Some(s) => Some(s.to_string()),
         },
         max_line: max_line as usize,
+        udaq,
+    };
+    let is_udaq = proto.udaq.is_some();
+    let max_jump = match args.numbers("max_jump")? {
+        None if is_udaq => Some(udaq::DEFAULT_MAX_JUMP),
+        None => None,
+        Some(v) if v.len() == 2 && v.iter().all(|x| x.is_finite() && *x > 0.0) => {
+            Some([v[0], v[1]])
+        }
+        Some(v) => {
+            return Err(BuildError::param(
+                "max_jump",
+                format!("`max_jump` is [°C, %]: two positive numbers (the largest plausible change of a temperature and of a light reading between two samples), got {v:?}"),
+            ))
+        }
     };
     let log = run_log_path(args, &backend)?;
     let cfg = Tom1aConfig {
@@ -981,10 +1279,21 @@ fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
         connect_timeout: Duration::from_secs_f64(
             positive(args, "connect_timeout", 5.0)?.min(3600.0),
         ),
-        safe_fan: args.finite_or("safe_fan", 100.0)?,
+        // The uDAQ28/LT's safe state is `S0,0,0`: everything off.
+        safe_fan: args.finite_or("safe_fan", if is_udaq { 0.0 } else { 100.0 })?,
         limits,
         protocol: proto,
         max_out_of_sync: whole(args, "max_out_of_sync", DEFAULT_MAX_OUT_OF_SYNC)?,
+        max_retries: whole(
+            args,
+            "max_retries",
+            if is_udaq {
+                udaq::DEFAULT_MAX_RETRIES
+            } else {
+                0
+            },
+        )?,
+        max_jump,
         log,
         sim: RigOptions::default(),
     };
@@ -1045,7 +1354,67 @@ const TOM1A_MODEL_PARAMS: [ParamDoc; 5] = [
     MODEL_PARAMS[3],
 ];
 
-const TOM1A_PARAMS: [ParamDoc; 19] = [
+const TOM1A_PARAMS: [ParamDoc; 29] = [
+    ParamDoc {
+        name: "dialect",
+        kind: ParamKind::Text,
+        default: Some("tom1a"),
+        doc: "`tom1a`: the `command:`/`reply:` templates; `udaq28lt`: the DIGICON uDAQ28/LT (`S<bulb>,<fan>,<led>` integers 0..255, six raw readings calibrated by the `cal_*` fields, extra outputs temperature_filtered, light_filtered, fan_current; no hello, safe state `S0,0,0`)",
+    },
+    ParamDoc {
+        name: "scale",
+        kind: ParamKind::Number,
+        default: Some("2.55"),
+        doc: "udaq28lt: command integers per percent (round(percent*scale), clamped to 0..255)",
+    },
+    ParamDoc {
+        name: "command_order",
+        kind: ParamKind::Text,
+        default: Some("bulb,fan,led"),
+        doc: "udaq28lt: the order of the three command fields on the wire (one C driver writes `bulb,led,fan`)",
+    },
+    ParamDoc {
+        name: "reply_order",
+        kind: ParamKind::Text,
+        default: Some("temperature,temperature_filtered,light,light_filtered,fan_current,fan_speed"),
+        doc: "udaq28lt: the order of the six reply fields on the wire",
+    },
+    ParamDoc {
+        name: "cal_temperature",
+        kind: ParamKind::Text,
+        default: Some("raw/40.96"),
+        doc: "udaq28lt: °C from the raw integer of both temperature channels, an expression of `raw` (another driver: raw/28.6705)",
+    },
+    ParamDoc {
+        name: "cal_light",
+        kind: ParamKind::Text,
+        default: Some("raw/40.96"),
+        doc: "udaq28lt: light % from the raw integer of both light channels (another driver: raw/40.95)",
+    },
+    ParamDoc {
+        name: "cal_fan_current",
+        kind: ParamKind::Text,
+        default: Some("raw/81.91"),
+        doc: "udaq28lt: fan current from its raw integer (another driver: raw/81.92)",
+    },
+    ParamDoc {
+        name: "cal_fan_speed",
+        kind: ParamKind::Text,
+        default: Some("raw/1.67"),
+        doc: "udaq28lt: fan rpm from its raw integer (another driver: raw)",
+    },
+    ParamDoc {
+        name: "max_retries",
+        kind: ParamKind::Number,
+        default: Some("0 (udaq28lt: 20)"),
+        doc: "malformed reply lines retried per sample (the command sent again), each counted and reported; one more ends the run",
+    },
+    ParamDoc {
+        name: "max_jump",
+        kind: ParamKind::NumberList,
+        default: Some("[5, 50]"),
+        doc: "udaq28lt: [°C, %]: a temperature or light reading that changes more than this between two samples is held at its last value, counted and reported; 10 held samples in a row end the run",
+    },
     ParamDoc {
         name: "backend",
         kind: ParamKind::Text,
@@ -1073,7 +1442,7 @@ const TOM1A_PARAMS: [ParamDoc; 19] = [
     ParamDoc {
         name: "safe_fan",
         kind: ParamKind::Number,
-        default: Some("100"),
+        default: Some("100 (udaq28lt: 0)"),
         doc: "fan level of the safe state sent at the end of every run (bulb 0, LED 0), %",
     },
     ParamDoc {
@@ -1157,7 +1526,7 @@ pub const TOM1A: BlockType = BlockType {
     name: "tom1a",
     summary: "the TOM1A rig through a backend (virtual, serial or TCP) over the line protocol of hw/PROTOCOL.md; safe state at the end of every run",
     inputs: "bulb, fan, led (%; clamped to `limits`, held between samples)",
-    outputs: "temperature (°C), light (%), fan_speed (rpm) as the rig reports them; sampled and held",
+    outputs: "temperature (°C), light (%), fan_speed (rpm) as the rig reports them; udaq28lt also temperature_filtered, light_filtered, fan_current; sampled and held",
     params: &TOM1A_PARAMS,
     build: build_tom1a,
 };

@@ -5,9 +5,11 @@ use std::time::Duration;
 use blocksim_engine::spec::{DiagramSpec, Value};
 
 use crate::error::{HwError, Result};
+use crate::protocol::Protocol;
 use crate::rig::RigServer;
 use crate::signals::stop_requested;
 use crate::transport::Backend;
+use crate::udaq::Udaq;
 
 /// `--rig X`: set the `backend` field of every top-level `tom1a` block of the diagram to `X`
 /// (`sim`, `serial:/dev/ttyACM0[@BAUD]`, `tcp:HOST:PORT`), after checking `X`. Returns how
@@ -21,6 +23,35 @@ pub fn set_rig_backend(spec: &mut DiagramSpec, backend: &str) -> Result<usize> {
         n += 1;
     }
     Ok(n)
+}
+
+/// `--dialect D`: set the `dialect` field of every top-level `tom1a` block (checked first with
+/// [`dialect_protocol`]); returns how many blocks were changed.
+pub fn set_rig_dialect(spec: &mut DiagramSpec, dialect: &str) -> usize {
+    let mut n = 0;
+    for b in spec.blocks.values_mut().filter(|b| b.kind == "tom1a") {
+        b.fields
+            .insert("dialect".to_string(), Value::Text(dialect.to_string()));
+        n += 1;
+    }
+    n
+}
+
+/// The protocol of a named dialect with its defaults: `tom1a` (the default templates) or
+/// `udaq28lt` (no hello, no error line, the drivers' scale, order and calibration).
+pub fn dialect_protocol(dialect: &str) -> Result<Protocol> {
+    match dialect {
+        "tom1a" => Ok(Protocol::default()),
+        "udaq28lt" => Ok(Protocol {
+            hello: None,
+            error_prefix: None,
+            udaq: Some(Udaq::default()),
+            ..Protocol::default()
+        }),
+        other => Err(HwError::Config(format!(
+            "unknown dialect `{other}`; valid: `tom1a` or `udaq28lt`"
+        ))),
+    }
 }
 
 /// `--log PATH`: the run log of every top-level `tom1a` block of this file is `PATH`, with any

@@ -44,6 +44,9 @@ pub enum HwError {
         /// The offending line, lossily decoded and shortened.
         line: String,
     },
+    /// A reading kept jumping implausibly (the plausibility hold of the `udaq28lt` dialect).
+    #[error("implausible readings: {0}")]
+    Implausible(String),
     /// The rig answered with an error line (`E ...`).
     #[error("the rig reported an error: {0}")]
     Rig(String),

@@ -7,6 +7,7 @@
 //! * [`model`]: the physics (bulb heating with dead time, slow convection, fan cooling, light,
 //!   noise), calibrated to the paper's identified `Ks = 0.01`, `Td = 0.3 s`, `a = 0.05`;
 //! * [`protocol`] and `hw/PROTOCOL.md`: the line protocol, with configurable templates;
+//! * [`udaq`]: the `udaq28lt` dialect (uDAQ28/LT: integer commands, six calibrated readings);
 //! * [`transport`]: serial, TCP and in-memory transports;
 //! * [`block`]: the `tom1a_model` and `tom1a` blocks, registered by [`register`];
 //! * [`rig`]: the virtual rig server (TCP, pty, in-memory) with watchdog and fault injection;
@@ -36,6 +37,7 @@ pub mod rng;
 pub mod runlog;
 pub mod signals;
 pub mod transport;
+pub mod udaq;
 
 pub use block::{register, Tom1aBlock, Tom1aConfig, Tom1aModelBlock};
 pub use error::HwError;

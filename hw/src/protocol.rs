@@ -20,6 +20,7 @@
 //! where.
 
 use crate::error::{HwError, Result};
+use crate::udaq::Udaq;
 
 /// Default maximum line length in bytes (without the newline).
 pub const DEFAULT_MAX_LINE: usize = 256;
@@ -522,6 +523,9 @@ pub struct Protocol {
     pub error_prefix: Option<String>,
     /// Maximum line length in bytes.
     pub max_line: usize,
+    /// The `udaq28lt` dialect: integer commands and six raw, calibrated readings instead of
+    /// the templates (`command` and `reply` are then unused).
+    pub udaq: Option<Udaq>,
 }
 
 impl Default for Protocol {
@@ -534,6 +538,7 @@ impl Default for Protocol {
             hello_reply: DEFAULT_HELLO_REPLY.to_string(),
             error_prefix: Some(DEFAULT_ERROR_PREFIX.to_string()),
             max_line: DEFAULT_MAX_LINE,
+            udaq: None,
         }
     }
 }
@@ -541,19 +546,31 @@ impl Default for Protocol {
 impl Protocol {
     /// The set command for these actuator values, in %.
     pub fn format_command(&self, bulb: f64, fan: f64, led: f64) -> String {
-        self.command.format([bulb, fan, led])
+        match &self.udaq {
+            Some(u) => u.format_command([bulb, fan, led]),
+            None => self.command.format([bulb, fan, led]),
+        }
     }
 
     /// Parse a reply line: an error line from the rig gives [`HwError::Rig`]; anything else
-    /// must match the reply template. Returns (temperature, light, fan_speed).
-    pub fn parse_reply(&self, line: &[u8]) -> Result<[f64; 3]> {
+    /// must match the reply template (or the dialect's six fields). Returns the readings in
+    /// the order of [`crate::udaq::READINGS`]: temperature, light, fan_speed, then the
+    /// `udaq28lt` dialect's filtered temperature, filtered light and fan current (0 with the
+    /// templates).
+    pub fn parse_reply(&self, line: &[u8]) -> Result<[f64; 6]> {
         if line.len() > self.max_line {
             return Err(HwError::LineTooLong { max: self.max_line });
         }
         if let Some(msg) = self.error_message(line) {
             return Err(HwError::Rig(msg));
         }
-        self.reply.parse(line)
+        match &self.udaq {
+            Some(u) => u.parse_reply(line),
+            None => {
+                let [t, l, f] = self.reply.parse(line)?;
+                Ok([t, l, f, 0.0, 0.0, 0.0])
+            }
+        }
     }
 
     /// If `line` is an error line (`E` alone, or `E` and a space and a message), its message.
@@ -584,7 +601,7 @@ mod tests {
         assert_eq!(line, "R 31.42 23.1 302");
         assert_eq!(
             p.parse_reply(line.as_bytes()).unwrap(),
-            [31.42, 23.1, 302.0]
+            [31.42, 23.1, 302.0, 0.0, 0.0, 0.0]
         );
         assert_eq!(
             p.parse_reply(b"  R\t31.42   23.1 302 \r").unwrap()[0],

@@ -168,7 +168,14 @@ pub struct RigCore {
     safe: bool,
     commands: u64,
     watchdog_trips: u64,
+    /// The `udaq28lt` dialect's filtered temperature and light, and the rig time they were
+    /// last updated at.
+    filtered: Option<([f64; 2], f64)>,
 }
+
+/// Time constant of the virtual rig's filtered channels (`udaq28lt`), s of rig time: a
+/// first-order filter of the readings, as the device's firmware filters its ADC.
+pub const FILTER_TAU: f64 = 1.0;
 
 /// What the firmware did with one line.
 #[derive(Clone, Debug, PartialEq)]
@@ -198,6 +205,7 @@ impl RigCore {
             safe: true,
             commands: 0,
             watchdog_trips: 0,
+            filtered: None,
         })
     }
 
@@ -245,11 +253,37 @@ impl RigCore {
         }
     }
 
-    fn reply_line(&self, r: Readings) -> String {
-        self.opts
-            .protocol
-            .reply
-            .format([r.temperature, r.light, r.fan_speed])
+    fn reply_line(&mut self, r: Readings) -> String {
+        let Some(u) = &self.opts.protocol.udaq else {
+            return self
+                .opts
+                .protocol
+                .reply
+                .format([r.temperature, r.light, r.fan_speed]);
+        };
+        let now = self.model.time();
+        let raw = [r.temperature, r.light];
+        let f = match self.filtered {
+            None => raw,
+            Some((f, t)) => {
+                let k = 1.0 - (-(now - t).max(0.0) / FILTER_TAU).exp();
+                [f[0] + k * (raw[0] - f[0]), f[1] + k * (raw[1] - f[1])]
+            }
+        };
+        self.filtered = Some((f, now));
+        let fan = self.model.inputs().1;
+        let readings = [
+            r.temperature,
+            r.light,
+            r.fan_speed,
+            f[0],
+            f[1],
+            crate::block::FAN_CURRENT_PER_PERCENT * fan,
+        ];
+        // The calibrations were checked finite over the raw range: inverting cannot fail
+        // but for a calibration that fails to evaluate, reported as an error line.
+        u.format_reply(readings)
+            .unwrap_or_else(|e| format!("E {e}"))
     }
 
     /// Handle one received line at rig time `now`.
@@ -267,15 +301,21 @@ impl RigCore {
             self.go_safe();
             return Handled::Reply(self.reply_line(self.model.readings()));
         }
-        match p.command.parse(trimmed) {
-            Ok([bulb, fan, led]) => {
+        let parsed = match &p.udaq {
+            Some(u) => u.parse_command(trimmed).map(|v| (v, [true; 3])),
+            None => p
+                .command
+                .parse(trimmed)
+                .map(|v| (v, [0, 1, 2].map(|i| p.command.has_field(i)))),
+        };
+        match parsed {
+            Ok(([bulb, fan, led], has)) => {
                 let readings = self.model.readings();
-                let cmd = &p.command;
                 let (b0, f0, l0) = self.model.inputs();
                 self.model.set_inputs(
-                    if cmd.has_field(0) { bulb } else { b0 },
-                    if cmd.has_field(1) { fan } else { f0 },
-                    if cmd.has_field(2) { led } else { l0 },
+                    if has[0] { bulb } else { b0 },
+                    if has[1] { fan } else { f0 },
+                    if has[2] { led } else { l0 },
                 );
                 self.last_command = self.model.time().max(now);
                 self.safe = false;
