@@ -1182,8 +1182,14 @@ fn udaq_dialect(args: &BlockArgs) -> Result<udaq::Udaq, BuildError> {
 }
 
 fn build_tom1a(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
-    let backend = Backend::parse(args.text("backend")?.unwrap_or("sim"))
-        .map_err(|e| BuildError::param("backend", e.to_string()))?;
+    let backend_text = args.text("backend")?.unwrap_or("sim");
+    let mut backend =
+        Backend::parse(backend_text).map_err(|e| BuildError::param("backend", e.to_string()))?;
+    if args.text("dialect")? == Some("udaq28lt") && !backend_text.contains('@') {
+        if let Backend::Serial { baud, .. } = &mut backend {
+            *baud = crate::transport::UDAQ_BAUD;
+        }
+    }
     let limits = match args.numbers("limits")? {
         None => (0.0, 100.0),
         Some(v) if v.len() == 2 => (v[0], v[1]),

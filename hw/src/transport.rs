@@ -254,6 +254,36 @@ pub struct SerialStream {
     port: serialport::TTYPort,
 }
 
+impl SerialStream {
+    /// The rate the port is configured at, as the kernel reports it (`TCGETS2`, independent of
+    /// the serial crate); `None` where that call does not exist or fails.
+    pub fn configured_baud(&self) -> Option<u32> {
+        use std::os::fd::AsRawFd;
+        configured_baud(self.port.as_raw_fd())
+    }
+}
+
+/// The output rate of the terminal `fd` by `TCGETS2` (Linux; `None` elsewhere or on error).
+#[cfg(all(
+    target_os = "linux",
+    not(any(target_arch = "powerpc", target_arch = "powerpc64"))
+))]
+pub fn configured_baud(fd: std::os::fd::RawFd) -> Option<u32> {
+    // SAFETY: TCGETS2 writes one termios2 into the zeroed struct we own; fd is only read.
+    let mut t: libc::termios2 = unsafe { std::mem::zeroed() };
+    let r = unsafe { libc::ioctl(fd, libc::TCGETS2 as _, &mut t) };
+    (r == 0).then_some(t.c_ospeed)
+}
+
+/// The output rate of the terminal `fd` (not available on this system).
+#[cfg(not(all(
+    target_os = "linux",
+    not(any(target_arch = "powerpc", target_arch = "powerpc64"))
+)))]
+pub fn configured_baud(_fd: std::os::fd::RawFd) -> Option<u32> {
+    None
+}
+
 impl ByteStream for SerialStream {
     fn read_timeout(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {
         use serialport::SerialPort;
@@ -310,6 +340,19 @@ pub fn serial_open(
             message: e.to_string(),
         })?;
     let mut s = SerialStream { port };
+    // serialport sets any rate on Linux through termios2 with BOTHER (256000 for the
+    // uDAQ28/LT is not a Bxxx constant); read back what the port really runs at, so that
+    // a driver that rounds or refuses the rate is an error now, not garbage later.
+    if let Some(actual) = s.configured_baud() {
+        if actual != baud {
+            return Err(HwError::Serial {
+                device: device.to_string(),
+                message: format!(
+                    "the port runs at {actual} baud after asking for {baud}: the driver does not support that rate"
+                ),
+            });
+        }
+    }
     s.clear_input();
     Ok(LineTransport::new(
         s,
@@ -413,6 +456,10 @@ pub enum Backend {
 
 /// Baud rate when `serial:DEV` gives none.
 pub const DEFAULT_BAUD: u32 = 115_200;
+
+/// Baud rate of the `udaq28lt` dialect when `serial:DEV` gives none: the uDAQ28/LT's 256000
+/// (its MATLAB driver refuses any other).
+pub const UDAQ_BAUD: u32 = 256_000;
 
 impl Backend {
     /// Parse `sim`, `serial:DEVICE[@BAUD]` or `tcp:HOST:PORT`.
