@@ -40,10 +40,13 @@ impl LiveArgs {
     /// Check the options; the pacer when the run is paced.
     pub fn pacer(&self) -> Result<Option<Pacer>, String> {
         if !self.realtime && self.speed.is_none() {
+            blocksim_hw::realtime::declare_run_speed(None);
             return Ok(None);
         }
         let policy = parse_overrun(&self.overrun)?;
         let speed = self.speed.unwrap_or(1.0);
+        // The rig blocks check it against the speed the rig reports.
+        blocksim_hw::realtime::declare_run_speed(Some(speed));
         let pacer = Pacer::new(speed).map_err(|e| format!("--speed {speed}: {e}"))?;
         Ok(Some(pacer.with_policy(policy)))
     }

@@ -56,13 +56,18 @@ fn the_dialects_virtual_rig_answers_integers_calibrated_to_its_ambient() {
         .unwrap();
     let mut out = stream.try_clone().unwrap();
     let mut lines = BufReader::new(stream);
+    // `ask("")` sends an empty line, which the rig ignores, and reads the next line.
     let mut ask = |line: &str| {
         out.write_all(format!("{line}\n").as_bytes()).unwrap();
         let mut reply = String::new();
         lines.read_line(&mut reply).unwrap();
         reply.trim().to_string()
     };
-    let reply = ask("S127,13,0");
+    // A new client is greeted with the virtual rig's banner (its speed: item 6), then the
+    // answer.
+    let banner = ask("S127,13,0");
+    assert_eq!(banner, "# blocksim virtual uDAQ28/LT rig, speed 1");
+    let reply = ask("");
     let raw: Vec<i64> = reply
         .split(' ')
         .map(|f| {
@@ -177,4 +182,83 @@ fn fig10_in_the_udaq28lt_dialect_over_tcp() {
 #[test]
 fn fig10_in_the_udaq28lt_dialect_over_a_pty() {
     run_fig10(&["--pty"], "udaq-pty");
+}
+
+/// `run` of the Fig. 10 diagram for 1 s against `backend` with `extra` arguments, in `dir`.
+fn short_run(dir: &TempDir, backend: &str, extra: &[&str]) -> (std::process::ExitStatus, String) {
+    let d = fig10();
+    let csv = dir.path("short.csv");
+    let mut run = vec![
+        "run",
+        d.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap(),
+        "--stop",
+        "1",
+        "--rig",
+        backend,
+    ];
+    run.extend_from_slice(extra);
+    Proc::spawn(&run, &dir.0).wait(Duration::from_secs(60))
+}
+
+#[test]
+fn a_run_at_another_speed_than_the_rig_is_refused() {
+    let _lock = LIVE.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = TempDir::new("speed-mismatch");
+    // The template dialect over TCP: the speed is in the identity line.
+    let rig = RigProcess::start(&["--tcp", "127.0.0.1:0", "--speed", "20"]);
+    let (status, stderr) = short_run(&dir, &rig.backend, &["--speed", "10"]);
+    assert!(!status.success(), "{stderr}");
+    assert!(
+        stderr.contains("the rig runs at speed 20") && stderr.contains("this run at --speed 10"),
+        "{stderr}"
+    );
+    drop(rig);
+    // The udaq28lt dialect over a pty: the speed is in the virtual rig's banner.
+    let rig = RigProcess::start(&["--pty", "--dialect", "udaq28lt", "--speed", "20"]);
+    let (status, stderr) = short_run(
+        &dir,
+        &rig.backend,
+        &["--dialect", "udaq28lt", "--speed", "5"],
+    );
+    assert!(!status.success(), "{stderr}");
+    assert!(stderr.contains("the rig runs at speed 20"), "{stderr}");
+    let log = std::fs::read_to_string(dir.path("tom1a_fig10.log")).unwrap();
+    assert!(log.ends_with("# safe state sent: S0,0,0\n"), "{log}");
+    drop(rig);
+}
+
+#[test]
+fn a_device_that_reports_no_speed_refuses_another_speed_than_1() {
+    // A scripted uDAQ28/LT: six integers to every command, no banner, like the real device.
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let device = std::thread::spawn(move || {
+        let (stream, _) = listener.accept().unwrap();
+        stream
+            .set_read_timeout(Some(Duration::from_secs(10)))
+            .unwrap();
+        let mut out = stream.try_clone().unwrap();
+        let mut lines = Vec::new();
+        for line in BufReader::new(stream).lines() {
+            let Ok(line) = line else { break };
+            let _ = out.write_all(b"1024 1024 82 82 0 0\n");
+            lines.push(line);
+        }
+        lines
+    });
+    let dir = TempDir::new("speed-device");
+    let (status, stderr) = short_run(
+        &dir,
+        &format!("tcp:{addr}"),
+        &["--dialect", "udaq28lt", "--speed", "20"],
+    );
+    assert!(!status.success(), "{stderr}");
+    assert!(
+        stderr.contains("the rig reports no speed, so it is a real device"),
+        "{stderr}"
+    );
+    // The start command, then at once the safe state: no bulb command was sent.
+    assert_eq!(device.join().unwrap(), ["S0,0,0", "S0,0,0"]);
 }

@@ -596,7 +596,35 @@ impl Tom1aBlock {
         );
         self.link = Some(link);
         self.log_line(&who);
-        self.check_log()
+        self.check_log()?;
+        if backend != Backend::Sim {
+            self.check_speed()?;
+        }
+        Ok(())
+    }
+
+    /// A paced run and the rig must run at the same speed: the rig's physics runs on its own
+    /// clock, and a mismatch would give wrong results with nothing to tell. A rig that reports
+    /// no speed is a real device, which runs in real time. (An unpaced run is not checked: it
+    /// has no speed of its own.)
+    fn check_speed(&self) -> Result<(), HwError> {
+        let Some(run) = crate::realtime::declared_run_speed() else {
+            return Ok(());
+        };
+        let reported = self
+            .identity
+            .as_deref()
+            .and_then(crate::realtime::reported_speed);
+        match reported {
+            Some(rig) if (rig - run).abs() > 1e-9 * rig.max(run) => Err(HwError::Config(format!(
+                "the rig runs at speed {rig} (its identity: {:?}) and this run at --speed {run}: its physics would be wrong; run with --speed {rig}, or start the rig with --speed {run}",
+                self.identity.as_deref().unwrap_or("")
+            ))),
+            None if run != 1.0 => Err(HwError::Config(format!(
+                "the rig reports no speed, so it is a real device, which runs in real time: run with --speed 1 (or --realtime), not --speed {run}"
+            ))),
+            _ => Ok(()),
+        }
     }
 
     /// The `udaq28lt` dialect's start (the C driver's flush): the safe command, repeated every
@@ -611,6 +639,9 @@ impl Tom1aBlock {
         let deadline = Instant::now() + self.cfg.connect_timeout;
         let mut sent = 0u32;
         let mut last_bad: Option<String> = None;
+        // A virtual rig's banner (`# blocksim virtual uDAQ28/LT rig, speed K`); a real
+        // device sends none.
+        let mut banner: Option<String> = None;
         loop {
             if stop_requested() {
                 return Err(HwError::Stopped { by: stop_cause() });
@@ -622,12 +653,18 @@ impl Tom1aBlock {
                 match read_line_before(tr, resend, Exchange::Sample) {
                     Ok(line) => match self.cfg.protocol.parse_reply(&line) {
                         Ok(_) => {
-                            self.identity = Some(format!(
-                                "udaq28lt dialect, no identify line; first reply {:?}",
-                                excerpt(&line)
-                            ));
+                            self.identity = Some(match banner {
+                                Some(b) => format!("udaq28lt dialect; {b}"),
+                                None => format!(
+                                    "udaq28lt dialect, no identify line; first reply {:?}",
+                                    excerpt(&line)
+                                ),
+                            });
                             self.unanswered_hellos = sent - 1;
                             return Ok(());
+                        }
+                        Err(_) if line.starts_with(b"# blocksim virtual") => {
+                            banner = Some(excerpt(&line[2..]));
                         }
                         Err(e) => last_bad = Some(e.to_string()),
                     },

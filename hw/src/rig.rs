@@ -105,8 +105,13 @@ pub struct RigOptions {
     pub safe_fan: f64,
     /// Templates and limits (the rig parses with `command` and answers with `reply`).
     pub protocol: Protocol,
-    /// The text after `I ` in the answer to the hello line.
+    /// The text after `I ` in the answer to the hello line (a real-time server adds
+    /// `, speed K`).
     pub identity: String,
+    /// A line the rig sends before its answer to a line that finds it in its safe state, i.e.
+    /// to a new client (a real-time server in the `udaq28lt` dialect, which has no hello:
+    /// its identity and speed).
+    pub banner: Option<String>,
     /// Injected fault.
     pub fault: Fault,
     /// Good replies to set commands before the fault starts.
@@ -136,6 +141,7 @@ impl Default for RigOptions {
                 "TOM1A virtual rig (blocksim-hw {})",
                 env!("CARGO_PKG_VERSION")
             ),
+            banner: None,
             fault: Fault::None,
             fault_after: 0,
             idle_timeout: DEFAULT_IDLE_TIMEOUT,
@@ -367,12 +373,13 @@ pub fn serve_connection(
     stop: &AtomicBool,
     idle: Option<Duration>,
 ) -> Result<ConnectionEnd> {
-    let (fault, fault_after, max_line) = {
+    let (fault, fault_after, max_line, banner) = {
         let c = lock(core);
         (
             c.opts.fault.clone(),
             c.opts.fault_after,
             c.opts.protocol.max_line,
+            c.opts.banner.clone(),
         )
     };
     let mut good: u64 = 0;
@@ -409,6 +416,15 @@ pub fn serve_connection(
             Err(HwError::Closed(_)) => return Ok(ConnectionEnd::ClientGone),
             Err(e) => return Err(e),
         };
+        // The banner goes before the first answer to a new client: the rig is in its safe
+        // state only between clients (at the start, after the watchdog or `X`). On a pty a
+        // client that leaves is not seen, so "new connection" cannot be the rule.
+        let greet = banner.as_ref().filter(|_| lock(core).safe);
+        if let Some(b) = greet {
+            if t.write_line(b).is_err() {
+                return Ok(ConnectionEnd::ClientGone);
+            }
+        }
         let handled = lock(core).handle(&line, clock.now());
         let out: Option<Vec<u8>> = match handled {
             Handled::Nothing => None,
@@ -547,6 +563,7 @@ impl Drop for RigServer {
 /// ends within [`WRITE_TIMEOUT`] plus 50 ms whatever the client does.
 pub fn serve_tcp(addr: &str, options: RigOptions) -> Result<RigServer> {
     check_speed(options.speed)?;
+    let options = with_speed_reported(options);
     let listener =
         TcpListener::bind(addr).map_err(|e| HwError::io(format!("binding tcp:{addr}"), e))?;
     let local = listener
@@ -713,6 +730,19 @@ fn refuse_busy(stream: TcpStream) {
         });
 }
 
+/// A real-time server says how fast it runs, in its identity and, in the `udaq28lt` dialect
+/// (no hello), in a banner line, so that a client at another speed can refuse to run.
+fn with_speed_reported(mut options: RigOptions) -> RigOptions {
+    options.identity = format!("{}, speed {}", options.identity, options.speed);
+    if options.protocol.udaq.is_some() {
+        options.banner = Some(format!(
+            "# blocksim virtual uDAQ28/LT rig, speed {}",
+            options.speed
+        ));
+    }
+    options
+}
+
 fn check_speed(speed: f64) -> Result<()> {
     if speed.is_finite() && speed > 0.0 {
         Ok(())
@@ -728,6 +758,7 @@ fn check_speed(speed: f64) -> Result<()> {
 /// port: give it to the block as `serial:/dev/pts/3`.
 pub fn serve_pty(options: RigOptions) -> Result<RigServer> {
     check_speed(options.speed)?;
+    let options = with_speed_reported(options);
     let pty = crate::pty::Pty::open()?;
     let device = pty.slave_path().to_path_buf();
     let clock = RealClock::new(options.speed);
