@@ -281,7 +281,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             sim::simulate_with(&mut model, &options, &mut recorder, Some(&mut hook))
                 .map_err(|e| e.to_string())
         }
-        Some(path) => output::write_atomically(path, |file| {
+        Some(path) => output::write_run(path, |file| {
             let mut recorder = CsvRecorder::new(io::BufWriter::new(file));
             sim::simulate_with(&mut model, &options, &mut recorder, Some(&mut hook))
                 .map_err(|e| e.to_string())

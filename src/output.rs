@@ -323,6 +323,45 @@ pub fn write_atomically<T>(
     }
 }
 
+/// [`write_atomically`] for the rows of a run: when a stop signal (Ctrl-C, SIGTERM, SIGHUP,
+/// SIGQUIT) ended it, the rows recorded so far are not thrown away with the temporary file but
+/// kept as `PATH.partial` (replacing an older one), and the error says so; the requested path
+/// is still untouched. Any other failure leaves nothing, as [`write_atomically`] does.
+pub fn write_run<T>(
+    path: &Path,
+    write: impl FnOnce(Sink) -> Result<T, String>,
+) -> Result<T, String> {
+    check_not_an_input(path)?;
+    let Target::Replace(target) = Target::resolve(path)? else {
+        return write_atomically(path, write);
+    };
+    let (tmp, file) = TempFile::create(&target)?;
+    if let Ok(meta) = fs::metadata(&target) {
+        let _ = fs::set_permissions(&tmp.path, meta.permissions());
+    }
+    match write(Sink::File(file)) {
+        Ok(value) => {
+            tmp.commit(&target, path)?;
+            Ok(value)
+        }
+        Err(e) if blocksim_hw::stop_requested() => {
+            let mut name = target.file_name().unwrap_or_default().to_os_string();
+            name.push(".partial");
+            let partial = target.with_file_name(name);
+            let mut shown = path.as_os_str().to_os_string();
+            shown.push(".partial");
+            match tmp.commit(&partial, Path::new(&shown)) {
+                Ok(()) => Err(format!(
+                    "{e}; the rows recorded so far are kept in {}",
+                    Path::new(&shown).display()
+                )),
+                Err(why) => Err(format!("{e}; the rows recorded so far are lost: {why}")),
+            }
+        }
+        Err(e) => Err(e),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

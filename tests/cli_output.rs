@@ -290,7 +290,22 @@ fn a_signal_mid_run_leaves_no_temporary_file_and_no_output() {
             .into_iter()
             .filter(|n| !n.starts_with("core"))
             .collect();
-        assert_eq!(left, ["long.yaml"], "SIG{signal} left files behind");
+        // A run stopped by the signal keeps the rows recorded so far as `out.csv.partial`
+        // (issue 15, item 6), and says so; no temporary file, nothing under `out.csv`.
+        assert_eq!(
+            left,
+            ["long.yaml", "out.csv.partial"],
+            "SIG{signal}: the files left"
+        );
+        assert!(
+            stderr.contains("the rows recorded so far are kept in out.csv.partial"),
+            "SIG{signal}: {stderr}"
+        );
+        let partial = std::fs::read_to_string(dir.path("out.csv.partial")).unwrap();
+        assert!(partial.starts_with("t,"), "{partial:?}");
+        assert!(partial.ends_with('\n'), "the last row is incomplete");
+        assert!(partial.lines().count() >= 2, "no row kept: {partial:?}");
+        std::fs::remove_file(dir.path("out.csv.partial")).unwrap();
     }
 }
 
@@ -332,7 +347,12 @@ fn a_second_ctrl_c_leaves_no_temporary_file_either() {
     }
     let (status, stderr) = proc.wait(Duration::from_secs(30));
     assert!(!status.success(), "the run succeeded:\n{stderr}");
-    // Either the first signal ended the run (the normal path) or the second exited at once
-    // (130); neither leaves a file.
-    assert_eq!(names(&dir.0), ["stuck.yaml"], "files left ({status})");
+    // Either the first signal ended the run (the normal path, which keeps the rows so far as
+    // `out.csv.partial`, issue 15 item 6) or the second exited at once (130, nothing kept);
+    // neither leaves a temporary file or an `out.csv`.
+    let left: Vec<String> = names(&dir.0)
+        .into_iter()
+        .filter(|n| n != "out.csv.partial")
+        .collect();
+    assert_eq!(left, ["stuck.yaml"], "files left ({status})");
 }

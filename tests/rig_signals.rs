@@ -192,6 +192,23 @@ fn signalled_run(signal: &str) -> (ExitStatus, String, RigServer) {
     kill(run.id(), signal);
     let (status, stderr) = run.wait(Duration::from_secs(20));
     assert!(!csv.exists(), "{signal}: a stopped run left a result");
+    // The rows recorded so far are kept beside it, and the error says where (issue 15,
+    // item 6): the header and at least the 10 samples the rig saw (the sample time is 0.02 s
+    // and the diagram records at its samples).
+    let partial = dir.path("live.csv.partial");
+    let kept = std::fs::read_to_string(&partial)
+        .unwrap_or_else(|e| panic!("{signal}: no {}: {e}\n{stderr}", partial.display()));
+    assert!(
+        kept.ends_with('\n') && kept.lines().count() >= 2,
+        "{signal}: {kept:?}"
+    );
+    assert!(
+        stderr.contains(&format!(
+            "the rows recorded so far are kept in {}",
+            partial.display()
+        )),
+        "{signal}: {stderr}"
+    );
     (status, stderr, server)
 }
 

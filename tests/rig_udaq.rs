@@ -118,6 +118,7 @@ fn run_fig10(serve: &[&str], name: &str) {
     ];
     let (status, stderr) = Proc::spawn(&run, &dir.0).wait(Duration::from_secs(120));
     assert!(status.success(), "run failed ({status}):\n{stderr}");
+    let log_path = dir.0.join("tom1a_fig10.log");
     // y settles within 37 ± 0.3 °C after the step and stays until the fan step.
     let (h, rows) = support::parse_csv(&std::fs::read_to_string(&csv).unwrap());
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
@@ -137,7 +138,7 @@ fn run_fig10(serve: &[&str], name: &str) {
     }
     // The run log: every command the percent of an integer 0..255, every temperature and
     // light reading raw/40.96, the dialect's safe state last.
-    let log = std::fs::read_to_string(dir.0.join("tom1a_fig10.log")).unwrap();
+    let log = std::fs::read_to_string(&log_path).unwrap();
     let lines: Vec<&str> = log.lines().collect();
     assert!(lines[1].starts_with("# connected to "), "{}", lines[1]);
     assert!(lines[1].contains("udaq28lt dialect"), "{}", lines[1]);
@@ -160,6 +161,16 @@ fn run_fig10(serve: &[&str], name: &str) {
         for r in &s[5..7] {
             assert!(integral(r * 40.96), "reading {r} is not raw/40.96");
         }
+        // jitter_ms is wall-clock lateness at the run's speed (x20): wall - t/20 (t0 = 0),
+        // from the row's own columns (wall has 6 decimals, jitter_ms 3).
+        let jitter = (s[1] - s[0] / 20.0) * 1e3;
+        assert!(
+            (s[9] - jitter).abs() <= 2e-3,
+            "jitter_ms {} for wall {} at t {}",
+            s[9],
+            s[1],
+            s[0]
+        );
     }
     assert!(
         distinct_bulb.len() > 20,

@@ -876,7 +876,8 @@ impl Tom1aBlock {
             r[1],
             r[2],
             latency * 1e3,
-            (wall - (t - t0)) * 1e3
+            // Wall-clock lateness: the run's simulation time in wall seconds at its speed.
+            (wall - (t - t0) / crate::realtime::declared_run_speed().unwrap_or(1.0)) * 1e3
         );
         self.log_line(&row);
         self.check_log()

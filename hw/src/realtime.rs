@@ -185,6 +185,37 @@ impl Pacer {
     }
 }
 
+/// The speed of the paced run in this process (`f64` bits; 0: not paced), declared by the
+/// command line before the run, so that a `tom1a` block can refuse a rig that runs at another
+/// speed (its physics would be wrong and nothing else would tell).
+static RUN_SPEED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Declare the speed the run is paced at (`None`: not paced).
+pub fn declare_run_speed(speed: Option<f64>) {
+    RUN_SPEED.store(
+        speed.unwrap_or(0.0).to_bits(),
+        std::sync::atomic::Ordering::SeqCst,
+    );
+}
+
+/// The speed declared by [`declare_run_speed`], if the run is paced.
+pub fn declared_run_speed() -> Option<f64> {
+    let v = f64::from_bits(RUN_SPEED.load(std::sync::atomic::Ordering::SeqCst));
+    (v > 0.0).then_some(v)
+}
+
+/// The speed a rig reports after the last `speed ` in its identity (`... speed 20`).
+pub fn reported_speed(identity: &str) -> Option<f64> {
+    let (_, rest) = identity.rsplit_once("speed ")?;
+    let token = rest
+        .split(|c: char| c.is_whitespace() || c == ')' || c == ',')
+        .next()?;
+    token
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite() && *v > 0.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,35 +250,4 @@ mod tests {
         assert!(Pacer::new(0.0).is_err());
         assert!(Pacer::new(f64::NAN).is_err());
     }
-}
-
-/// The speed of the paced run in this process (`f64` bits; 0: not paced), declared by the
-/// command line before the run, so that a `tom1a` block can refuse a rig that runs at another
-/// speed (its physics would be wrong and nothing else would tell).
-static RUN_SPEED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-
-/// Declare the speed the run is paced at (`None`: not paced).
-pub fn declare_run_speed(speed: Option<f64>) {
-    RUN_SPEED.store(
-        speed.unwrap_or(0.0).to_bits(),
-        std::sync::atomic::Ordering::SeqCst,
-    );
-}
-
-/// The speed declared by [`declare_run_speed`], if the run is paced.
-pub fn declared_run_speed() -> Option<f64> {
-    let v = f64::from_bits(RUN_SPEED.load(std::sync::atomic::Ordering::SeqCst));
-    (v > 0.0).then_some(v)
-}
-
-/// The speed a rig reports after the last `speed ` in its identity (`... speed 20`).
-pub fn reported_speed(identity: &str) -> Option<f64> {
-    let (_, rest) = identity.rsplit_once("speed ")?;
-    let token = rest
-        .split(|c: char| c.is_whitespace() || c == ')' || c == ',')
-        .next()?;
-    token
-        .parse()
-        .ok()
-        .filter(|v: &f64| v.is_finite() && *v > 0.0)
 }
