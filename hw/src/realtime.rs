@@ -221,6 +221,19 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_speed_is_read_from_an_identity_or_a_banner() {
+        let id = "TOM1A virtual rig (blocksim-hw 0.1.0), speed 20";
+        assert_eq!(reported_speed(id), Some(20.0));
+        assert_eq!(
+            reported_speed("udaq28lt dialect; blocksim virtual uDAQ28/LT rig, speed 0.5"),
+            Some(0.5)
+        );
+        assert_eq!(reported_speed("TOM1A rev 3"), None);
+        assert_eq!(reported_speed("speed 0"), None);
+        assert_eq!(reported_speed("speed x"), None);
+    }
+
+    #[test]
     fn paces_and_counts() {
         let mut p = Pacer::new(10.0).unwrap();
         let start = Instant::now();
