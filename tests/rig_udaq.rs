@@ -156,8 +156,8 @@ fn run_fig10(serve: &[&str], name: &str) {
                 integral(k) && (0.0..=255.0).contains(&k.round()),
                 "command {c} % is not k/2.55"
             );
-            distinct_bulb.insert(k.round() as i64);
         }
+        distinct_bulb.insert((s[2] * 2.55).round() as i64);
         for r in &s[5..7] {
             assert!(integral(r * 40.96), "reading {r} is not raw/40.96");
         }
