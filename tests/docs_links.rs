@@ -1,5 +1,6 @@
-//! The repository stands alone: nothing in it points outside it (`../shared/` is not in a
-//! clone), and every relative link of the README and docs/ names a file that exists.
+//! The repository stands alone: nothing in it points outside it (the project's shared folder
+//! beside the checkout is not in a clone), and every relative link of the README and docs/ names
+//! a file that exists.
 
 use std::path::{Path, PathBuf};
 
@@ -32,10 +33,12 @@ fn nothing_points_outside_the_repository() {
         let Ok(text) = std::fs::read_to_string(&f) else {
             continue; // binary files
         };
-        if f.ends_with("tests/docs_links.rs") {
-            continue;
-        }
-        for pattern in ["../shared/", "/work/shared", "shared/paper/", "NOTES.md"] {
+        // Spelled in pieces so that this file does not itself contain what it looks for.
+        let shared = ["..", "/shared/"].concat();
+        let work = ["/work", "/shared"].concat();
+        let paper = ["shared", "/paper/"].concat();
+        let notes = ["NOTES", ".md"].concat();
+        for pattern in [&shared, &work, &paper, &notes] {
             if text.contains(pattern) {
                 offenders.push(format!("{}: {pattern}", f.display()));
             }
