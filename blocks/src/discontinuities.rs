@@ -20,6 +20,7 @@
 use blocksim_engine::block::{Block, LinearModel, Ports};
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
 
+use crate::math::Sign;
 use crate::util::{not_nan, positive, static_model};
 
 /// Register the blocks of this module, in listing order.
@@ -490,9 +491,8 @@ pub static COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
 pub struct CoulombViscousFriction {
     pub offset: f64,
     pub gain: f64,
-    sign: f64,
-    /// `u` was exactly 0 at the last event: output the exact characteristic.
-    tie: bool,
+    /// The mode is the sign block's: sign(u) chosen at events, exact while u sits on 0.
+    sign: Sign,
 }
 
 impl CoulombViscousFriction {
@@ -500,23 +500,12 @@ impl CoulombViscousFriction {
         CoulombViscousFriction {
             offset,
             gain,
-            sign: 0.0,
-            tie: false,
+            sign: Sign::default(),
         }
     }
 
     fn with_sign(&self, sign: f64, u: f64) -> f64 {
         self.gain * u + self.offset * sign
-    }
-}
-
-fn signum0(u: f64) -> f64 {
-    if u > 0.0 {
-        1.0
-    } else if u < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 
@@ -531,25 +520,20 @@ impl Block for CoulombViscousFriction {
     fn ports(&self) -> Ports {
         Ports::new(&["u"], &["y"]).with_zero_crossings(1)
     }
-    fn output(&self, _t: f64, _x: &[f64], u: &[f64], y: &mut [f64]) {
-        let sign = if self.tie { signum0(u[0]) } else { self.sign };
-        y[0] = self.with_sign(sign, u[0]);
+    fn output(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+        self.sign.output(t, x, u, y);
+        y[0] = self.with_sign(y[0], u[0]);
     }
-    fn zero_crossings(&self, _t: f64, _x: &[f64], u: &[f64], z: &mut [f64]) {
-        z[0] = u[0];
+    fn zero_crossings(&self, t: f64, x: &[f64], u: &[f64], z: &mut [f64]) {
+        self.sign.zero_crossings(t, x, u, z);
     }
-    fn update_mode(&mut self, _t: f64, _x: &mut [f64], u: &[f64]) -> bool {
-        let sign = signum0(u[0]);
-        let tie = sign == 0.0;
-        let changed = sign != self.sign || tie != self.tie;
-        self.sign = sign;
-        self.tie = tie;
-        changed
+    fn update_mode(&mut self, t: f64, x: &mut [f64], u: &[f64]) -> bool {
+        self.sign.update_mode(t, x, u)
     }
     fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
-        let mode = if self.sign > 0.0 {
+        let mode = if self.sign.value() > 0.0 {
             "u > 0"
-        } else if self.sign < 0.0 {
+        } else if self.sign.value() < 0.0 {
             "u < 0"
         } else {
             "u = 0 (the viscous slope; the Coulomb jump has no slope)"

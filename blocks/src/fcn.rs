@@ -26,7 +26,7 @@ use blocksim_engine::registry::{
     describe_expr_error, BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry,
 };
 
-use crate::util::{integer, numbered, ports_owned, static_model};
+use crate::util::{integer, numbered, ports_owned, signum0, static_model};
 
 /// Register `fcn`.
 pub fn register(registry: &mut Registry) {
@@ -272,16 +272,6 @@ fn binary(op: BinOp, x: f64, y: f64) -> f64 {
         BinOp::Mul => x * y,
         BinOp::Div => x / y,
         BinOp::Pow => x.powf(y),
-    }
-}
-
-fn signum0(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 

@@ -19,7 +19,7 @@
 use blocksim_engine::block::{Block, LinearModel, Ports};
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
 
-use crate::util::{integer, numbered, ports_owned, static_model};
+use crate::util::{integer, numbered, ports_owned, signum0, static_model};
 
 /// Register the math blocks, in listing order.
 pub fn register(registry: &mut Registry) {
@@ -320,17 +320,6 @@ impl Sign {
     /// The current mode (the output): -1, 0 or 1.
     pub fn value(&self) -> f64 {
         self.value
-    }
-}
-
-/// -1, 0 or 1 (`f64::signum` gives 1 for +0).
-fn signum0(u: f64) -> f64 {
-    if u > 0.0 {
-        1.0
-    } else if u < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 

@@ -98,3 +98,14 @@ pub(crate) fn ordered_limits(lower: f64, upper: f64) -> Result<(), BuildError> {
         ))
     }
 }
+
+/// -1, 0 or 1 (`f64::signum` gives 1 for +0): the mode of every block with a corner at u = 0.
+pub(crate) fn signum0(u: f64) -> f64 {
+    if u > 0.0 {
+        1.0
+    } else if u < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
