@@ -79,6 +79,9 @@ impl Browser {
                 &format!("--user-data-dir={}", profile.display()),
                 "about:blank",
             ])
+            // Chromium puts its singleton socket in `$TMPDIR/org.chromium.Chromium.*`, outside
+            // the profile: inside it, the directory goes when the profile does.
+            .env("TMPDIR", &profile)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
