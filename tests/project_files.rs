@@ -65,3 +65,67 @@ fn the_readme_installs_blocksim_on_path() {
         .trim_end()
         .ends_with("cargo test --workspace --release"));
 }
+
+/// `(major, minor)` of a `rust-version` such as `1.89` or `1.89.0`.
+fn rust_version(v: &str) -> (u32, u32) {
+    let mut parts = v.split('.').map(|p| p.parse::<u32>().unwrap_or(0));
+    (parts.next().unwrap_or(0), parts.next().unwrap_or(0))
+}
+
+/// The workspace's declared `rust-version` must be at least every locked dependency's: a
+/// crate that needs a newer compiler turns "builds on 1.N" into an error message (notify-types
+/// 2.3.1 needed 1.91 while the workspace said 1.89, and no build checked it). Read from
+/// `cargo metadata` on the lock file, offline; the toolchain check itself is the README's
+/// `cargo +VERSION check` command.
+#[test]
+fn the_declared_rust_version_covers_every_dependency() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--locked", "--offline"])
+        .current_dir(root)
+        .output()
+        .expect("running cargo metadata");
+    assert!(
+        out.status.success(),
+        "cargo metadata: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let manifest = read("Cargo.toml");
+    let declared = manifest
+        .lines()
+        .find_map(|l| l.strip_prefix("rust-version = "))
+        .map(|v| v.trim().trim_matches('"'))
+        .expect("the workspace declares rust-version");
+    for member in [
+        "Cargo.toml",
+        "engine/Cargo.toml",
+        "blocks/Cargo.toml",
+        "hw/Cargo.toml",
+        "view/Cargo.toml",
+        "python/Cargo.toml",
+    ] {
+        assert!(
+            read(member).contains("rust-version.workspace = true"),
+            "{member} inherits the workspace's rust-version"
+        );
+    }
+    let declared_v = rust_version(declared);
+    let mut newer: Vec<String> = meta["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|p| {
+            let v = p["rust_version"].as_str()?;
+            (rust_version(v) > declared_v)
+                .then(|| format!("{} {} needs {v}", p["name"], p["version"]))
+        })
+        .collect();
+    newer.sort();
+    assert!(
+        newer.is_empty(),
+        "rust-version = \"{declared}\" in Cargo.toml, but: {}",
+        newer.join("; ")
+    );
+}
