@@ -66,6 +66,11 @@ fn the_readme_installs_blocksim_on_path() {
         .ends_with("cargo test --workspace --release"));
 }
 
+/// A string field of a `cargo metadata` package, unquoted.
+fn name_of<'a>(package: &'a serde_json::Value, field: &str) -> &'a str {
+    package[field].as_str().unwrap_or("?")
+}
+
 /// `(major, minor)` of a `rust-version` such as `1.89` or `1.89.0`.
 fn rust_version(v: &str) -> (u32, u32) {
     let mut parts = v.split('.').map(|p| p.parse::<u32>().unwrap_or(0));
@@ -119,7 +124,7 @@ fn the_declared_rust_version_covers_every_dependency() {
         .filter_map(|p| {
             let v = p["rust_version"].as_str()?;
             (rust_version(v) > declared_v)
-                .then(|| format!("{} {} needs {v}", p["name"], p["version"]))
+                .then(|| format!("{} {} needs {v}", name_of(p, "name"), name_of(p, "version")))
         })
         .collect();
     newer.sort();
