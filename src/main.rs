@@ -428,6 +428,9 @@ fn print_stats(
         stats.max_pending_breakpoints,
         stats.max_history_segments
     ));
+    if let Some(jacobian) = stats.jacobian {
+        blocksim_hw::console::line(&format!("{prefix}jacobian: {jacobian}"));
+    }
 }
 
 /// The run options: the file's, overridden by the command line.

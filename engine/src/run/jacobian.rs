@@ -36,22 +36,75 @@
 //! `output(t, x, u)` alone does not show), or its differences are not finite at the point
 //! (e.g. on the edge of its domain).
 //!
-//! The matrix is dense (`n × n`, row-major): the diagrams this engine runs have tens of
-//! states, where a dense LU is cheaper than any sparse bookkeeping. The blocks' models are
-//! `Vec`s, so asking for them allocates; the solver asks once per accepted step.
+//! Sparsity from structure: which derivatives can move with state `j` is fixed when the model
+//! is compiled. State `j` moves its block's outputs (unless the block holds them: a positive
+//! delay, a stateless discrete block), those move the outputs of every block that reads them
+//! through a direct-feedthrough input (a zero delay is a wire), transitively, and a stateful
+//! block's derivative moves when it reads any moved signal or owns `j`. [`JacobianWork::new`]
+//! walks that once per state from the readers of each signal: the pattern of `J` (its diagonal
+//! always included), and for each column the blocks to chain, in execution order, so that a
+//! column costs its own reach rather than the whole diagram. The forward-difference fallback
+//! fills the same pattern (an entry outside it is zero by the blocks' feedthrough contract).
+//!
+//! The matrix is stored dense (`n × n`, row-major) or sparse (the pattern's compressed
+//! columns) by [`choose_linear_algebra`]: dense below a size or above a density, where a dense
+//! LU beats sparse bookkeeping. The blocks' models are `Vec`s, so asking for them allocates;
+//! the solver asks once per accepted step.
 
 use crate::block::{Block, LinearModel};
 use crate::compile::Model;
 use crate::run::delay::Side;
 use crate::run::sim::System;
-use crate::run::solver::Problem;
+use crate::run::solver::{
+    choose_linear_algebra, JacobianRef, LinearAlgebra, Problem, SparsityPattern,
+};
+use std::cell::Cell;
 
 pub use crate::run::solver::JacobianSource;
 
+/// How a Jacobian is stored (and so which LU the implicit method runs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Storage {
+    Dense,
+    Sparse,
+}
+
+thread_local! {
+    static FORCED_STORAGE: Cell<Option<Storage>> = const { Cell::new(None) };
+}
+
+/// Run `f` with every [`JacobianWork::new`] on this thread storing its matrix as `storage`
+/// instead of by the size rule: the hook the tests and benchmarks compare the two paths with
+/// (a run, its `simulate`, stays on the calling thread). Not a user setting.
+#[doc(hidden)]
+pub fn with_forced_storage<R>(storage: Storage, f: impl FnOnce() -> R) -> R {
+    struct Restore(Option<Storage>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            FORCED_STORAGE.with(|c| c.set(self.0));
+        }
+    }
+    let _restore = Restore(FORCED_STORAGE.with(|c| c.replace(Some(storage))));
+    f()
+}
+
 /// The Jacobian and the scratch of [`System::jacobian`], sized once.
 pub struct JacobianWork {
-    /// `∂f/∂x`, row-major `n × n`.
+    /// How the matrix is stored, chosen once.
+    storage: LinearAlgebra,
+    /// The structural pattern of `∂f/∂x` (diagonal included).
+    pattern: SparsityPattern,
+    /// `∂f/∂x`: row-major `n × n` when dense, else the values of `pattern`'s entries.
     matrix: Vec<f64>,
+    /// For each state `j`, the blocks whose outputs move with it, in execution order
+    /// (`reach_blocks[reach_ptr[j]..reach_ptr[j + 1]]`), and the stateful blocks whose
+    /// derivatives do.
+    reach_ptr: Vec<usize>,
+    reach_blocks: Vec<usize>,
+    deriv_ptr: Vec<usize>,
+    deriv_blocks: Vec<usize>,
+    /// One column of the chain, scattered into `matrix` by the pattern (zero between columns).
+    column: Vec<f64>,
     /// Each block's model at the current point (None: none, or not used), and at the point the
     /// matrix was last chained at.
     models: Vec<Option<LinearModel>>,
@@ -103,7 +156,19 @@ enum Role {
 }
 
 impl JacobianWork {
+    /// The scratch of `model`'s Jacobian, stored as [`choose_linear_algebra`] says for its
+    /// structural pattern (or as [`with_forced_storage`] says).
     pub fn new(model: &Model) -> JacobianWork {
+        let forced = FORCED_STORAGE.with(Cell::get);
+        JacobianWork::build(model, forced)
+    }
+
+    /// The scratch, its matrix stored as `storage` whatever the size rule says.
+    pub fn with_storage(model: &Model, storage: Storage) -> JacobianWork {
+        JacobianWork::build(model, Some(storage))
+    }
+
+    fn build(model: &Model, storage: Option<Storage>) -> JacobianWork {
         let nb = model.blocks.len();
         let max_inputs = (0..nb)
             .map(|b| model.input_offset[b + 1] - model.input_offset[b])
@@ -141,8 +206,29 @@ impl JacobianWork {
                 }
             })
             .collect();
+        let structure = Structure::of(model, &held);
+        let pattern = structure.pattern;
+        let storage = match storage {
+            None => choose_linear_algebra(&pattern),
+            Some(Storage::Dense) => LinearAlgebra::Dense { n },
+            Some(Storage::Sparse) => LinearAlgebra::Sparse {
+                n,
+                nnz: pattern.nnz(),
+            },
+        };
+        let entries = match storage {
+            LinearAlgebra::Dense { .. } => n * n,
+            LinearAlgebra::Sparse { nnz, .. } => nnz,
+        };
         JacobianWork {
-            matrix: vec![0.0; n * n],
+            storage,
+            pattern,
+            matrix: vec![0.0; entries],
+            reach_ptr: structure.reach_ptr,
+            reach_blocks: structure.reach_blocks,
+            deriv_ptr: structure.deriv_ptr,
+            deriv_blocks: structure.deriv_blocks,
+            column: vec![0.0; n],
             models: (0..nb).map(|_| None).collect(),
             chained: (0..nb).map(|_| None).collect(),
             matrix_chained: false,
@@ -168,9 +254,155 @@ impl JacobianWork {
 }
 
 impl JacobianWork {
-    /// The last Jacobian, row-major `n × n`.
-    pub fn matrix(&self) -> &[f64] {
-        &self.matrix
+    /// The last Jacobian, as it is stored.
+    pub fn matrix(&self) -> JacobianRef<'_> {
+        match self.storage {
+            LinearAlgebra::Dense { .. } => JacobianRef::Dense(&self.matrix),
+            LinearAlgebra::Sparse { .. } => JacobianRef::Sparse {
+                pattern: &self.pattern,
+                values: &self.matrix,
+            },
+        }
+    }
+
+    /// The last Jacobian, row-major `n × n` whatever its storage (allocates: for tests and
+    /// diagnostics).
+    pub fn to_dense(&self) -> Vec<f64> {
+        let n = self.pattern.n;
+        match self.storage {
+            LinearAlgebra::Dense { .. } => self.matrix.clone(),
+            LinearAlgebra::Sparse { .. } => {
+                let mut dense = vec![0.0; n * n];
+                for j in 0..n {
+                    for p in self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1] {
+                        dense[self.pattern.row_idx[p] * n + j] = self.matrix[p];
+                    }
+                }
+                dense
+            }
+        }
+    }
+
+    /// The structural pattern of the Jacobian (fixed for the model).
+    pub fn pattern(&self) -> &SparsityPattern {
+        &self.pattern
+    }
+
+    /// How the matrix is stored.
+    pub fn linear_algebra(&self) -> LinearAlgebra {
+        self.storage
+    }
+
+    /// Store column `j` from `column` (its pattern's rows), and clear them there.
+    fn scatter_column(&mut self, j: usize) {
+        let n = self.pattern.n;
+        let rows = self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1];
+        match self.storage {
+            LinearAlgebra::Dense { .. } => {
+                for &r in &self.pattern.row_idx[rows] {
+                    self.matrix[r * n + j] = std::mem::take(&mut self.column[r]);
+                }
+            }
+            LinearAlgebra::Sparse { .. } => {
+                for p in rows {
+                    let r = self.pattern.row_idx[p];
+                    self.matrix[p] = std::mem::take(&mut self.column[r]);
+                }
+            }
+        }
+    }
+}
+
+/// The structure of a model's Jacobian: see the module documentation.
+struct Structure {
+    pattern: SparsityPattern,
+    reach_ptr: Vec<usize>,
+    reach_blocks: Vec<usize>,
+    deriv_ptr: Vec<usize>,
+    deriv_blocks: Vec<usize>,
+}
+
+impl Structure {
+    fn of(model: &Model, held: &[bool]) -> Structure {
+        let nb = model.blocks.len();
+        let n = model.num_states();
+        // The blocks reading each signal, and through which input.
+        let mut readers: Vec<Vec<(usize, usize)>> = vec![Vec::new(); model.num_signals()];
+        for b in 0..nb {
+            for (q, k) in (model.input_offset[b]..model.input_offset[b + 1]).enumerate() {
+                readers[model.input_signal[k]].push((b, q));
+            }
+        }
+        let mut position = vec![0; nb];
+        for (i, &b) in model.order.iter().enumerate() {
+            position[b] = i;
+        }
+        // Does a moved input `q` move block `b`'s outputs?
+        let passes = |b: usize, q: usize| match model.delay_of[b] {
+            Some(d) => model.delays[d].delay <= 0.0,
+            None => !held[b] && model.info[b].ports.feedthrough.get(q).copied().unwrap_or(true),
+        };
+        let stateful = {
+            let mut v = vec![false; nb];
+            for &b in &model.stateful {
+                v[b] = true;
+            }
+            v
+        };
+        let mut reached = vec![usize::MAX; nb];
+        let mut deriv_seen = vec![usize::MAX; nb];
+        let (mut reach_ptr, mut reach_blocks) = (vec![0], Vec::new());
+        let (mut deriv_ptr, mut deriv_blocks) = (vec![0], Vec::new());
+        let (mut col_ptr, mut row_idx) = (vec![0], Vec::new());
+        let mut stack = Vec::new();
+        let mut rows = Vec::new();
+        for j in 0..n {
+            let owner = model.state_offset.partition_point(|&o| o <= j) - 1;
+            let start = reach_blocks.len();
+            let dstart = deriv_blocks.len();
+            if !held[owner] && model.delay_of[owner].is_none() {
+                reached[owner] = j;
+                stack.push(owner);
+            }
+            deriv_seen[owner] = j;
+            deriv_blocks.push(owner);
+            while let Some(b) = stack.pop() {
+                reach_blocks.push(b);
+                for s in model.output_offset[b]..model.output_offset[b + 1] {
+                    for &(r, q) in &readers[s] {
+                        if stateful[r] && deriv_seen[r] != j {
+                            deriv_seen[r] = j;
+                            deriv_blocks.push(r);
+                        }
+                        if reached[r] != j && passes(r, q) {
+                            reached[r] = j;
+                            stack.push(r);
+                        }
+                    }
+                }
+            }
+            reach_blocks[start..].sort_unstable_by_key(|&b| position[b]);
+            reach_ptr.push(reach_blocks.len());
+            deriv_ptr.push(deriv_blocks.len());
+            rows.clear();
+            for &b in &deriv_blocks[dstart..] {
+                rows.extend(model.state_offset[b]..model.state_offset[b + 1]);
+            }
+            rows.sort_unstable();
+            row_idx.extend_from_slice(&rows);
+            col_ptr.push(row_idx.len());
+        }
+        Structure {
+            pattern: SparsityPattern {
+                n,
+                col_ptr,
+                row_idx,
+            },
+            reach_ptr,
+            reach_blocks,
+            deriv_ptr,
+            deriv_blocks,
+        }
     }
 }
 
@@ -190,9 +422,7 @@ impl System<'_> {
     ) -> JacobianSource {
         let n = x.len();
         self.outputs(t, x, side);
-        let mut jac = std::mem::take(&mut work.matrix);
-        let chained = self.jacobian_from_models(t, x, &mut jac, work);
-        work.matrix = jac;
+        let chained = self.jacobian_from_models(t, x, work);
         work.matrix_chained = chained.is_some();
         work.chained_exact = chained == Some(0);
         match chained {
@@ -200,18 +430,20 @@ impl System<'_> {
             Some(blocks) => return JacobianSource::PerBlockDifferences { blocks },
             None => {}
         }
-        let jac = &mut work.matrix;
-        // Forward differences, column by column.
+        // Forward differences, column by column, into the pattern.
         work.signals.copy_from_slice(&self.signals);
         work.xp.copy_from_slice(x);
+        work.matrix.fill(0.0);
         for j in 0..n {
             let delta = (f64::EPSILON * x[j].abs().max(1e-5)).sqrt();
             work.xp[j] = x[j] + delta;
             let mut fp = std::mem::take(&mut work.fp);
             self.rhs(t, &work.xp, &mut fp, side);
-            for i in 0..n {
-                jac[i * n + j] = (fp[i] - f0[i]) / delta;
+            for p in work.pattern.col_ptr[j]..work.pattern.col_ptr[j + 1] {
+                let i = work.pattern.row_idx[p];
+                work.column[i] = (fp[i] - f0[i]) / delta;
             }
+            work.scatter_column(j);
             work.fp = fp;
             work.xp[j] = x[j];
         }
@@ -227,7 +459,6 @@ impl System<'_> {
         &mut self,
         t: f64,
         x: &[f64],
-        jac: &mut [f64],
         work: &mut JacobianWork,
     ) -> Option<usize> {
         let model = &*self.model;
@@ -283,10 +514,21 @@ impl System<'_> {
             work.reused += 1;
             return Some(0);
         }
-        jac.fill(0.0);
+        // A derivative that depends on a block neither modelled nor differenced.
+        if model
+            .stateful
+            .iter()
+            .any(|&b| !matches!(work.roles[b], Role::Model | Role::Differenced))
+        {
+            return None;
+        }
+        // Every signal's sensitivity is zero outside the current column's reach.
+        work.ds.fill(0.0);
+        work.matrix.fill(0.0);
         for j in 0..n {
-            // Signals, in execution order.
-            for &b in &model.order {
+            // Signals that move with state j, in execution order.
+            for k in work.reach_ptr[j]..work.reach_ptr[j + 1] {
+                let b = work.reach_blocks[k];
                 let (o0, o1) = (model.output_offset[b], model.output_offset[b + 1]);
                 let ins = &model.input_signal[model.input_offset[b]..model.input_offset[b + 1]];
                 match work.roles[b] {
@@ -316,11 +558,11 @@ impl System<'_> {
                     }
                 }
             }
-            // Derivatives.
-            for &b in &model.stateful {
+            // Derivatives that move with state j.
+            for k in work.deriv_ptr[j]..work.deriv_ptr[j + 1] {
+                let b = work.deriv_blocks[k];
                 let (s0, s1) = (model.state_offset[b], model.state_offset[b + 1]);
                 let ins = &model.input_signal[model.input_offset[b]..model.input_offset[b + 1]];
-                // A derivative that depends on a block neither modelled nor differenced.
                 let lm = model_of(work.roles[b], &work.models[b], &work.local[b])?;
                 let nl = lm_states(lm, s1 - s0);
                 let m = ins.len() + lm.delays.len();
@@ -340,10 +582,16 @@ impl System<'_> {
                         }
                     }
                     if !v.is_finite() {
+                        work.column.fill(0.0);
                         return None;
                     }
-                    jac[row * n + j] = v;
+                    work.column[row] = v;
                 }
+            }
+            work.scatter_column(j);
+            for k in work.reach_ptr[j]..work.reach_ptr[j + 1] {
+                let b = work.reach_blocks[k];
+                work.ds[model.output_offset[b]..model.output_offset[b + 1]].fill(0.0);
             }
         }
         std::mem::swap(&mut work.models, &mut work.chained);

@@ -20,14 +20,18 @@
 //! The run loop (`sim.rs`) does everything else exactly as for `dopri5`: breakpoint landing,
 //! zero-crossing location, mode freezing between events, the step-size controller. With the
 //! error estimate of an order-3 solution the controller's exponent is `1/4` ([`Stepper::order`]
-//! returns 4). All buffers are sized in `new`; a step allocates only what the blocks'
-//! `linear_model` returns.
+//! returns 4). All buffers are sized in `new`, and the matrices at the first Jacobian, by how
+//! the problem stores it: a dense Jacobian gets the in-place dense LU below, a sparse one
+//! (large and sparse by [`crate::run::solver::choose_linear_algebra`]) the sparse LU of
+//! [`crate::run::sparse_lu`], its symbolic analysis done then, once. A step allocates only what
+//! the blocks' `linear_model` returns.
 
 // Index loops over the stage vectors read like the tableau.
 #![allow(clippy::needless_range_loop)]
 
 use crate::run::delay::Side;
-use crate::run::solver::{JacobianSource, Problem, Stepper};
+use crate::run::solver::{JacobianRef, JacobianSource, Problem, Stepper};
+use crate::run::sparse_lu::SparseLu;
 
 // RODAS (Hairer & Wanner, rodas.f, METH = 1): the transformed coefficients a_ij = α Γ^-1,
 // C_ij = diag(γ^-1) - Γ^-1 (divided by h in the step), the stage times c_i, the time-derivative
@@ -85,12 +89,14 @@ pub struct Rodas4 {
     /// `∂f/∂t` at the step start, and the time increment it was taken with.
     ft: Vec<f64>,
     ft_delta: f64,
-    /// `∂f/∂x` at the step start (a copy of the problem's, row-major).
+    /// `∂f/∂x` at the step start: a copy of the problem's, row-major `n × n` when dense, its
+    /// pattern's values when sparse (sized at the first Jacobian).
     jac: Vec<f64>,
-    /// `E = I/(hγ) - J` factorized in place, its row pivots, and the `h` it was built for.
-    lu: Vec<f64>,
-    pivots: Vec<usize>,
+    /// `E = I/(hγ) - J` factorized, and the `h` it was built for.
+    lu: StageLu,
     lu_h: f64,
+    /// Row sums for `‖J‖∞` of a sparse Jacobian.
+    row_sums: Vec<f64>,
     k: [Vec<f64>; 6],
     stage: Vec<f64>,
     dy: Vec<f64>,
@@ -116,10 +122,10 @@ impl Rodas4 {
             f1: v(),
             ft: v(),
             ft_delta: 0.0,
-            jac: vec![0.0; n * n],
-            lu: vec![0.0; n * n],
-            pivots: vec![0; n],
+            jac: Vec::new(),
+            lu: StageLu::None,
             lu_h: f64::NAN,
+            row_sums: v(),
             k: std::array::from_fn(|_| v()),
             stage: v(),
             dy: v(),
@@ -147,26 +153,100 @@ impl Rodas4 {
     }
 
     /// `‖J‖∞` of the last Jacobian: an upper bound of its spectral radius.
-    pub(crate) fn jacobian_norm(&self) -> f64 {
+    pub(crate) fn jacobian_norm(&mut self) -> f64 {
+        match &self.lu {
+            StageLu::Sparse(lu) => {
+                self.row_sums.fill(0.0);
+                for (&r, v) in lu.row_idx().iter().zip(&self.jac) {
+                    self.row_sums[r] += v.abs();
+                }
+                self.row_sums.iter().copied().fold(0.0, f64::max)
+            }
+            _ if self.jac.len() == self.n * self.n => {
+                JacobianRef::Dense(&self.jac).norm_inf(&mut self.row_sums)
+            }
+            _ => f64::NAN,
+        }
+    }
+
+    /// Keep a copy of the problem's Jacobian, and the LU that suits its storage (made at the
+    /// first Jacobian, or if the storage changed).
+    fn take_jacobian(&mut self, jac: JacobianRef<'_>) {
         let n = self.n;
-        let jac = &self.jac;
-        (0..n)
-            .map(|i| jac[i * n..(i + 1) * n].iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max)
+        match jac {
+            JacobianRef::Dense(m) => {
+                if !matches!(self.lu, StageLu::Dense { .. }) {
+                    self.lu = StageLu::Dense {
+                        lu: vec![0.0; n * n],
+                        pivots: vec![0; n],
+                    };
+                }
+                self.jac.resize(m.len(), 0.0);
+                self.jac.copy_from_slice(m);
+            }
+            JacobianRef::Sparse { pattern, values } => {
+                if !matches!(&self.lu, StageLu::Sparse(lu) if lu.is_for(pattern)) {
+                    self.lu = SparseLu::new(pattern).map_or(StageLu::None, StageLu::Sparse);
+                }
+                self.jac.resize(values.len(), 0.0);
+                self.jac.copy_from_slice(values);
+            }
+        }
     }
 
     /// Build and factorize `E = I/(hγ) - J`; false when it is singular.
     fn factorize(&mut self, h: f64) -> bool {
         let n = self.n;
         let diag = 1.0 / (h * GAMMA);
-        for (e, j) in self.lu.iter_mut().zip(&self.jac) {
-            *e = -j;
-        }
-        for i in 0..n {
-            self.lu[i * n + i] += diag;
-        }
         self.lu_h = h;
-        lu_factor(&mut self.lu, &mut self.pivots, n)
+        match &mut self.lu {
+            StageLu::None => false,
+            StageLu::Dense { lu, pivots } => {
+                for (e, j) in lu.iter_mut().zip(&self.jac) {
+                    *e = -j;
+                }
+                for i in 0..n {
+                    lu[i * n + i] += diag;
+                }
+                lu_factor(lu, pivots, n)
+            }
+            StageLu::Sparse(lu) => lu.factorize(&self.jac, diag),
+        }
+    }
+
+    /// No step of this size: `I/(hγ)` is (numerically) an eigenvalue of J. An error estimate
+    /// far above any tolerance (a thousand times the state, which keeps its square finite in
+    /// the run loop's norm) makes the run loop retry smaller, where E is regular.
+    fn refuse(&mut self, sys: &mut dyn Problem, t: f64, h: f64, x0: &[f64], x1: &mut [f64]) {
+        x1.copy_from_slice(x0);
+        for (e, x) in self.err.iter_mut().zip(x0) {
+            *e = 1e3 * (1.0 + x.abs());
+        }
+        self.lu_h = f64::NAN;
+        sys.outputs(t + h, x1, Side::Left);
+    }
+}
+
+/// The factorized stage matrix, dense or sparse as the Jacobian is stored.
+enum StageLu {
+    /// No Jacobian yet (or the sparse analysis failed: every step is refused).
+    None,
+    /// Factorized in place (L below the diagonal, U on and above), and its row pivots.
+    Dense { lu: Vec<f64>, pivots: Vec<usize> },
+    Sparse(SparseLu),
+}
+
+impl StageLu {
+    /// Solve `E x = b` in place; false when the solution is not finite.
+    fn solve(&mut self, b: &mut [f64]) -> bool {
+        match self {
+            StageLu::None => false,
+            StageLu::Dense { lu, pivots } => {
+                lu_solve(lu, pivots, b.len(), b);
+                true
+            }
+            StageLu::Sparse(lu) => lu.solve(b),
+        }
     }
 }
 
@@ -192,7 +272,7 @@ impl Stepper for Rodas4 {
         }
         if !self.jac_valid {
             let (source, jac) = sys.jacobian(t, x0, &self.f0, Side::Right);
-            self.jac.copy_from_slice(jac);
+            self.take_jacobian(jac);
             self.last_source = Some(source);
             self.jacobians += 1;
             self.jac_valid = true;
@@ -202,27 +282,22 @@ impl Stepper for Rodas4 {
             self.time_derivative(sys, t, h, x0);
         }
         if self.lu_h != h && !self.factorize(h) {
-            // `I/(hγ)` is an eigenvalue of J: no step of this size exists. An error estimate
-            // far above any tolerance (a thousand times the state, which keeps its square
-            // finite in the run loop's norm) makes the run loop retry smaller, where E is
-            // regular.
-            x1.copy_from_slice(x0);
-            for (e, x) in self.err.iter_mut().zip(x0) {
-                *e = 1e3 * (1.0 + x.abs());
-            }
-            self.lu_h = f64::NAN;
-            sys.outputs(t + h, x1, Side::Left);
+            self.refuse(sys, t, h, x0, x1);
+            return;
+        }
+        for i in 0..n {
+            self.k[0][i] = self.f0[i] + h * D1 * self.ft[i];
+        }
+        // A sparse LU shows a zero pivot only here (see `SparseLu::solve`); the later stages
+        // solve with the same factors.
+        if !self.lu.solve(&mut self.k[0]) {
+            self.refuse(sys, t, h, x0, x1);
             return;
         }
         let inv_h = 1.0 / h;
         let [k1, k2, k3, k4, k5, k6] = &mut self.k;
-        let (lu, piv) = (&self.lu, &self.pivots);
-        let (f0, ft, stage, dy) = (&self.f0, &self.ft, &mut self.stage, &mut self.dy);
-
-        for i in 0..n {
-            k1[i] = f0[i] + h * D1 * ft[i];
-        }
-        lu_solve(lu, piv, n, k1);
+        let lu = &mut self.lu;
+        let (ft, stage, dy) = (&self.ft, &mut self.stage, &mut self.dy);
 
         for i in 0..n {
             stage[i] = x0[i] + A21 * k1[i];
@@ -231,7 +306,7 @@ impl Stepper for Rodas4 {
         for i in 0..n {
             k2[i] = dy[i] + h * D2 * ft[i] + inv_h * C21 * k1[i];
         }
-        lu_solve(lu, piv, n, k2);
+        lu.solve(k2);
 
         for i in 0..n {
             stage[i] = x0[i] + A31 * k1[i] + A32 * k2[i];
@@ -240,7 +315,7 @@ impl Stepper for Rodas4 {
         for i in 0..n {
             k3[i] = dy[i] + h * D3 * ft[i] + inv_h * (C31 * k1[i] + C32 * k2[i]);
         }
-        lu_solve(lu, piv, n, k3);
+        lu.solve(k3);
 
         for i in 0..n {
             stage[i] = x0[i] + A41 * k1[i] + A42 * k2[i] + A43 * k3[i];
@@ -249,7 +324,7 @@ impl Stepper for Rodas4 {
         for i in 0..n {
             k4[i] = dy[i] + h * D4 * ft[i] + inv_h * (C41 * k1[i] + C42 * k2[i] + C43 * k3[i]);
         }
-        lu_solve(lu, piv, n, k4);
+        lu.solve(k4);
 
         for i in 0..n {
             stage[i] = x0[i] + A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i];
@@ -258,7 +333,7 @@ impl Stepper for Rodas4 {
         for i in 0..n {
             k5[i] = dy[i] + inv_h * (C51 * k1[i] + C52 * k2[i] + C53 * k3[i] + C54 * k4[i]);
         }
-        lu_solve(lu, piv, n, k5);
+        lu.solve(k5);
 
         // The embedded (order 3) solution, then the last stage from it.
         for i in 0..n {
@@ -269,7 +344,7 @@ impl Stepper for Rodas4 {
             k6[i] = dy[i]
                 + inv_h * (C61 * k1[i] + C62 * k2[i] + C63 * k3[i] + C64 * k4[i] + C65 * k5[i]);
         }
-        lu_solve(lu, piv, n, k6);
+        lu.solve(k6);
 
         for i in 0..n {
             x1[i] = stage[i] + k6[i];

@@ -45,7 +45,7 @@ use crate::run::delay::{
 use crate::run::jacobian::{JacobianSource, JacobianWork};
 use crate::run::record::Recorder;
 use crate::run::rosenbrock::Rodas4;
-use crate::run::solver::{Dopri5, FixedStep, Problem, Stepper};
+use crate::run::solver::{Dopri5, FixedStep, JacobianRef, LinearAlgebra, Problem, Stepper};
 
 /// How many mode sweeps may follow one another at one time before the modes count as chattering.
 pub(crate) const MAX_MODE_SWEEPS: usize = 32;
@@ -71,6 +71,9 @@ pub struct RunStats {
     /// Largest number of entries the landing queue held at once (switching times and delayed
     /// images waiting to be landed on).
     pub max_pending_breakpoints: usize,
+    /// How the implicit method stored its Jacobian and solved with it (None: no Jacobian was
+    /// needed).
+    pub jacobian: Option<LinearAlgebra>,
 }
 
 /// What the run calls back while it goes: real-time pacing, a stop request (Ctrl-C).
@@ -438,7 +441,13 @@ impl Problem for System<'_> {
     }
 
     /// The scratch is made at the first call (an explicit run never needs it), then kept.
-    fn jacobian(&mut self, t: f64, x: &[f64], f0: &[f64], side: Side) -> (JacobianSource, &[f64]) {
+    fn jacobian(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        f0: &[f64],
+        side: Side,
+    ) -> (JacobianSource, JacobianRef<'_>) {
         let mut work = self
             .jacobian_work
             .take()
@@ -633,6 +642,7 @@ impl<'m, 'h> Run<'m, 'h> {
         }
         self.stats.rhs_evaluations = self.sys.rhs_evaluations;
         self.stats.output_evaluations = self.sys.output_evaluations;
+        self.stats.jacobian = self.sys.jacobian_work.as_ref().map(JacobianWork::linear_algebra);
         Ok(self.stats.clone())
     }
 

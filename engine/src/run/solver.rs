@@ -27,10 +27,125 @@ pub trait Problem {
     /// Leave the system's signals at `(t, x)` seen from `side`, without derivatives (a step
     /// that gives up must still leave the signals where its end is).
     fn outputs(&mut self, t: f64, x: &[f64], side: Side);
-    /// `∂f/∂x` at `(t, x)` from `side`, the modes frozen, row-major `n × n`; `f0` is `f` there
-    /// (for a forward-difference fallback). Leaves the signals at `(t, x)`. The slice is the
-    /// problem's own, valid until the next call.
-    fn jacobian(&mut self, t: f64, x: &[f64], f0: &[f64], side: Side) -> (JacobianSource, &[f64]);
+    /// `∂f/∂x` at `(t, x)` from `side`, the modes frozen; `f0` is `f` there (for a
+    /// forward-difference fallback). Leaves the signals at `(t, x)`. The matrix is the
+    /// problem's own, valid until the next call, dense or sparse as the problem chose
+    /// ([`choose_linear_algebra`]); a sparse one keeps its pattern from call to call.
+    fn jacobian(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        f0: &[f64],
+        side: Side,
+    ) -> (JacobianSource, JacobianRef<'_>);
+}
+
+/// The sparsity pattern of an `n × n` Jacobian, compressed by columns: the rows of column `j`
+/// are `row_idx[col_ptr[j]..col_ptr[j + 1]]`, ascending. It always holds the diagonal (the
+/// implicit method factors `I/(hγ) - J`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SparsityPattern {
+    pub n: usize,
+    pub col_ptr: Vec<usize>,
+    pub row_idx: Vec<usize>,
+}
+
+impl SparsityPattern {
+    /// The entries that may be non-zero.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Does the pattern hold entry `(row, col)`?
+    pub fn contains(&self, row: usize, col: usize) -> bool {
+        col < self.n
+            && self.row_idx[self.col_ptr[col]..self.col_ptr[col + 1]]
+                .binary_search(&row)
+                .is_ok()
+    }
+
+    /// The fraction of the `n²` entries that may be non-zero.
+    pub fn density(&self) -> f64 {
+        if self.n == 0 {
+            1.0
+        } else {
+            self.nnz() as f64 / (self.n as f64 * self.n as f64)
+        }
+    }
+}
+
+/// A Jacobian as the problem keeps it.
+#[derive(Clone, Copy, Debug)]
+pub enum JacobianRef<'a> {
+    /// Row-major `n × n`.
+    Dense(&'a [f64]),
+    /// The values of `pattern`'s entries, in its order.
+    Sparse {
+        pattern: &'a SparsityPattern,
+        values: &'a [f64],
+    },
+}
+
+impl JacobianRef<'_> {
+    /// `‖J‖∞`, the largest absolute row sum: an upper bound of the spectral radius.
+    pub fn norm_inf(&self, row_sums: &mut [f64]) -> f64 {
+        match *self {
+            JacobianRef::Dense(m) => {
+                let n = row_sums.len();
+                (0..n)
+                    .map(|i| m[i * n..(i + 1) * n].iter().map(|v| v.abs()).sum::<f64>())
+                    .fold(0.0, f64::max)
+            }
+            JacobianRef::Sparse { pattern, values } => {
+                row_sums.fill(0.0);
+                for (&r, v) in pattern.row_idx.iter().zip(values) {
+                    row_sums[r] += v.abs();
+                }
+                row_sums.iter().copied().fold(0.0, f64::max)
+            }
+        }
+    }
+}
+
+/// Which linear algebra the implicit method's Jacobian and LU use (`RunStats::jacobian`, and
+/// `--stats` prints it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinearAlgebra {
+    /// A row-major `n × n` matrix and an in-place LU with partial pivoting.
+    Dense { n: usize },
+    /// Compressed columns with `nnz` structural entries (the diagonal included) and a sparse LU
+    /// (faer's) whose symbolic analysis is done once per run.
+    Sparse { n: usize, nnz: usize },
+}
+
+impl std::fmt::Display for LinearAlgebra {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LinearAlgebra::Dense { n } => write!(f, "dense (n={n})"),
+            LinearAlgebra::Sparse { n, nnz } => write!(f, "sparse (n={n}, nnz={nnz})"),
+        }
+    }
+}
+
+/// Below this many states the Jacobian is dense whatever its pattern (BENCHMARKS.md, "Dense or
+/// sparse": the measured crossover on lag chains).
+pub const DENSE_BELOW_STATES: usize = 64;
+/// Above this fraction of structural non-zeros the Jacobian is dense whatever its size: the
+/// sparse LU's fill and indexing cost more than the dense one's flops.
+pub const DENSE_ABOVE_DENSITY: f64 = 0.2;
+
+/// The rule "sparse or dense by size": dense below [`DENSE_BELOW_STATES`] states or above
+/// [`DENSE_ABOVE_DENSITY`] of the entries structurally non-zero, sparse otherwise.
+pub fn choose_linear_algebra(pattern: &SparsityPattern) -> LinearAlgebra {
+    let n = pattern.n;
+    if n < DENSE_BELOW_STATES || pattern.density() > DENSE_ABOVE_DENSITY {
+        LinearAlgebra::Dense { n }
+    } else {
+        LinearAlgebra::Sparse {
+            n,
+            nnz: pattern.nnz(),
+        }
+    }
 }
 
 /// Where a Jacobian came from.
