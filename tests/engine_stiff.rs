@@ -6,11 +6,11 @@ mod support;
 use blocksim_engine::block::{Block, Ports};
 use blocksim_engine::compile::compile_str;
 use blocksim_engine::delay::Side;
-use blocksim_engine::jacobian::{JacobianSource, JacobianWork};
+use blocksim_engine::jacobian::{with_forced_storage, JacobianSource, JacobianWork, Storage};
 use blocksim_engine::record::MemoryRecorder;
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError};
 use blocksim_engine::sim::{simulate, System};
-use blocksim_engine::solver::Problem;
+use blocksim_engine::solver::{LinearAlgebra, Problem};
 use support::{max_error, run};
 
 /// The two-pole step `1/((s + 1)(ε s + 1))`, `ε = 1e-5`: with `y(0) = y'(0) = 0`, partial
@@ -43,6 +43,8 @@ fn two_pole_stiff_step_with(solver: &str) {
     let (rec, stats) = run(&diagram(""));
     let steps = stats.accepted_steps + stats.rejected_steps;
     assert!(steps < 500, "{solver}: {steps} steps: {stats:?}");
+    // Two states: below the size where a sparse LU pays, the dense path.
+    assert_eq!(stats.jacobian, Some(LinearAlgebra::Dense { n: 2 }), "{solver}");
     let err = max_error(&rec, "y", 0.0, 10.0, |t| two_pole_step(1e-5, t));
     assert!(err < 1e-8, "{solver}: max error {err} at the steps");
     let (rec, _) = run(&diagram(", output_step: 0.001"));
@@ -240,14 +242,14 @@ fn jacobian_from_linear_models_is_the_wired_matrix() {
             at(jac, i2, i2),
         ]
     };
-    assert_eq!(entries(work.matrix()), [-3.0, 2.0, 1.0, -5.0]);
+    assert_eq!(entries(&work.to_dense()), [-3.0, 2.0, 1.0, -5.0]);
     assert_eq!(work.reused, 0);
     // Elsewhere the blocks give the same models: the matrix is kept, not chained again.
     x[i1] = -7.0;
     sys.rhs(1.0, &x, &mut f0, Side::Right);
     sys.jacobian(1.0, &x, &f0, Side::Right, &mut work);
     assert_eq!(work.reused, 1);
-    assert_eq!(entries(work.matrix()), [-3.0, 2.0, 1.0, -5.0]);
+    assert_eq!(entries(&work.to_dense()), [-3.0, 2.0, 1.0, -5.0]);
 }
 
 /// `y = u³` with no linear model, for the per-block forward differences.
@@ -358,7 +360,7 @@ fn blocks_without_linear_model_are_differenced_on_their_own() {
     sys.rhs(0.0, &x, &mut f0, Side::Right);
     let source = sys.jacobian(0.0, &x, &f0, Side::Right, &mut work);
     assert_eq!(source, JacobianSource::PerBlockDifferences { blocks: 2 });
-    let jac = work.matrix().to_vec();
+    let jac = work.to_dense();
     let at = |r: usize, c: usize| jac[r * 3 + c];
     // The bound of DIFFERENCE_RTOL: relative to the entry (truncation) plus the rounding
     // term's scale `|f_r| / sqrt(|x_c|)` (∂z'/∂x = 1 is differenced from z' ≈ -511).
@@ -408,7 +410,7 @@ fn block_without_linear_model_is_differenced_and_run() {
         sys.rhs(0.0, &x, &mut f0, Side::Right);
         let source = sys.jacobian(0.0, &x, &f0, Side::Right, &mut work);
         assert_eq!(source, JacobianSource::PerBlockDifferences { blocks: 1 });
-        let jac = work.matrix()[0];
+        let jac = work.to_dense()[0];
         assert!((jac + 3000.0).abs() < 3000.0 * DIFFERENCE_RTOL, "{jac}");
     }
     let mut rec = MemoryRecorder::new();
@@ -434,19 +436,14 @@ fn lag_cascade_step(taus: &[f64], t: f64) -> f64 {
     1.0 - sum
 }
 
-/// A chain of 400 lags with `τ_k = 10^(-3 + 3k/399)` (1 ms to 1 s, three decades) driven by a
-/// unit step: the run's size for the sparse path of the stiff-solver issue. Its first three
-/// stages against the closed form above within 1e-7 at rtol 1e-8.
-#[test]
-fn chain_of_400_lags_matches_the_cascade_closed_form() {
-    let n = 400;
+/// `n` lags `1/(τ_k s + 1)`, `τ_k = 10^(-3 + 3k/(n - 1))` (1 ms to 1 s, three decades), in
+/// a chain driven by a unit step, `simulation:` as given; records `record`. The time
+/// constants and the diagram.
+fn lag_chain(n: usize, simulation: &str, record: &str) -> (Vec<f64>, String) {
     let taus: Vec<f64> = (0..n)
         .map(|k| 10f64.powf(-3.0 + 3.0 * k as f64 / (n - 1) as f64))
         .collect();
-    let mut yaml = String::from(
-        "simulation: {stop: 2, solver: rodas4, rtol: 1e-8, atol: 1e-10}\nblocks:\n  \
-         u: {type: step, time: 0}\n",
-    );
+    let mut yaml = format!("simulation: {{{simulation}}}\nblocks:\n  u: {{type: step, time: 0}}\n");
     for (k, tau) in taus.iter().enumerate() {
         let input = if k == 0 {
             "u".to_string()
@@ -456,10 +453,29 @@ fn chain_of_400_lags_matches_the_cascade_closed_form() {
         yaml +=
             &format!("  y{k}: {{type: transfer_fcn, tf: \"1/({tau:e}*s + 1)\", in: [{input}]}}\n");
     }
-    yaml += "record: [y0, y1, y2]\n";
+    yaml += &format!("record: [{record}]\n");
+    (taus, yaml)
+}
+
+/// A chain of 400 lags (see [`lag_chain`]) driven by a unit step: the run's size for the
+/// sparse path of the stiff-solver issue. It takes that path: each lag's derivative reads its
+/// own state and, through the strictly proper lag before it (no feedthrough), that lag's
+/// state, so `J` has 400 + 399 = 799 structural entries. Its first three stages against the
+/// closed form above within 1e-7 at rtol 1e-8.
+#[test]
+fn chain_of_400_lags_matches_the_cascade_closed_form() {
+    let (taus, yaml) = lag_chain(
+        400,
+        "stop: 2, solver: rodas4, rtol: 1e-8, atol: 1e-10",
+        "y0, y1, y2",
+    );
     let (rec, stats) = run(&yaml);
     // The steps and evaluations BENCHMARKS.md records (`--nocapture`).
     eprintln!("400 lags, rodas4: {stats:?}");
+    assert_eq!(
+        stats.jacobian,
+        Some(LinearAlgebra::Sparse { n: 400, nnz: 799 })
+    );
     for stage in 0..3 {
         let err = max_error(&rec, &format!("y{stage}"), 0.0, 2.0, |t| {
             if t < 0.0 {
@@ -469,5 +485,135 @@ fn chain_of_400_lags_matches_the_cascade_closed_form() {
             }
         });
         assert!(err < 1e-7, "stage {stage}: max error {err:e}");
+    }
+}
+
+/// The same 50-lag chain (see [`lag_chain`]) with its Jacobian forced dense and forced sparse:
+/// both paths solve the same linear systems, so they differ only in rounding (the order of
+/// the LUs' operations): the same accepted and rejected steps, every recorded stage within
+/// 1e-12 (ten thousand times below the run's rtol of 1e-8) of the other's on a 0.01 s grid,
+/// and the first three stages within 1e-7 of the closed form, as for 400 lags.
+#[test]
+fn dense_and_sparse_paths_give_the_same_solution_on_50_lags() {
+    let record: Vec<String> = (0..50).map(|k| format!("y{k}")).collect();
+    let (taus, yaml) = lag_chain(
+        50,
+        "stop: 2, solver: rodas4, rtol: 1e-8, atol: 1e-10, output_step: 0.01",
+        &record.join(", "),
+    );
+    let (dense, dense_stats) = with_forced_storage(Storage::Dense, || run(&yaml));
+    let (sparse, sparse_stats) = with_forced_storage(Storage::Sparse, || run(&yaml));
+    assert_eq!(dense_stats.jacobian, Some(LinearAlgebra::Dense { n: 50 }));
+    assert_eq!(
+        sparse_stats.jacobian,
+        Some(LinearAlgebra::Sparse { n: 50, nnz: 99 })
+    );
+    assert_eq!(
+        (dense_stats.accepted_steps, dense_stats.rejected_steps),
+        (sparse_stats.accepted_steps, sparse_stats.rejected_steps)
+    );
+    assert_eq!(dense.t, sparse.t);
+    assert_eq!(dense.t.len(), 201);
+    for name in &record {
+        let (a, b) = (dense.column(name).unwrap(), sparse.column(name).unwrap());
+        let diff = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-12, "{name}: dense and sparse differ by {diff:e}");
+    }
+    for stage in 0..3 {
+        let err = max_error(&sparse, &format!("y{stage}"), 0.0, 2.0, |t| {
+            if t < 0.0 {
+                0.0
+            } else {
+                lag_cascade_step(&taus[..=stage], t)
+            }
+        });
+        assert!(err < 1e-7, "stage {stage}: max error {err:e}");
+    }
+}
+
+/// The Jacobian's pattern comes from the model's structure (which block reads which signal,
+/// through which feedthrough); it must hold every entry that a whole-system forward difference
+/// finds non-zero. A derivative that does not read state `j` is computed from the same numbers
+/// when `x_j` moves, so its difference is exactly zero: any non-zero outside the pattern is a
+/// dependency the structure missed. Checked on the shipped diagrams without a rig (loops
+/// through PI and PID controllers, delays, saturations, subsystems) and on the TOM1A physics
+/// of `tom1a_physics_rodas4_against_tight_dopri5`, at the initial state and at a point away
+/// from it (where a saturation or a product might hide an entry at the start).
+#[test]
+fn structural_pattern_covers_every_finite_difference_entry() {
+    let tom1a_physics = "params: {Ta: 25, Ks: 0.01, a0: 0.0475, a_fan: 0.05, Td: 0.3, Kc: 0.02, \
+        Tc: 250, n_max: 6000, T_fan: 0.5, kb: 0.6, kl: 0.4, L_amb: 2, T_L: 0.05}\n\
+        blocks:\n  bulb: {type: step, time: 0, final: 50}\n  \
+        fan: {type: step, time: 0, initial: 5, final: 15}\n  \
+        led: {type: step, time: 0, final: 30}\n  \
+        ud: {type: transport_delay, delay: Td, in: [bulb]}\n  \
+        d_th1: {type: fcn, inputs: 3, expr: \"Ks*u1 - (a0 + a_fan*u2/n_max)*u3\", in: [ud, n, th1]}\n  \
+        th1: {type: integrator, in: [d_th1]}\n  \
+        th2: {type: transfer_fcn, tf: \"Kc/(Tc*s + 1)\", in: [ud]}\n  \
+        d_n: {type: fcn, inputs: 2, expr: \"(n_max*u1/100 - u2)/T_fan\", in: [fan, n]}\n  \
+        n: {type: integrator, initial: 300, in: [d_n]}\n  \
+        d_L: {type: fcn, inputs: 3, expr: \"(L_amb + kb*u1 + kl*u2 - u3)/T_L\", in: [bulb, led, L]}\n  \
+        L: {type: integrator, initial: 2, in: [d_L]}\n  \
+        T: {type: fcn, inputs: 2, expr: \"Ta + u1 + u2\", in: [th1, th2]}\n\
+        record: [T, L, n]\n";
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("diagrams");
+    let mut models = vec![(
+        "tom1a physics".to_string(),
+        compile_str(tom1a_physics, &[], &blocksim::registry()).unwrap(),
+    )];
+    for name in [
+        "fig01_feedforward.yaml",
+        "fig03_rm_dtc_dipdt.yaml",
+        "fig06_pid_2dof.yaml",
+        "fig06_pid_block.yaml",
+        "fig09_ipdt_saturated.yaml",
+        "fig10_rm_dtc_ipdt.yaml",
+        "fig15_dipdt_integrator_limited.yaml",
+    ] {
+        let model = blocksim_engine::compile::compile_file(&root.join(name), &[], &blocksim::registry())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        models.push((name.to_string(), model));
+    }
+    for (name, mut model) in models {
+        let n = model.num_states();
+        let mut x0 = vec![0.0; n];
+        for b in 0..model.blocks.len() {
+            let (s0, s1) = (model.state_offset[b], model.state_offset[b + 1]);
+            model.blocks[b].initial_state(&mut x0[s0..s1]);
+        }
+        let pattern = JacobianWork::new(&model).pattern().clone();
+        assert_eq!(pattern.n, n, "{name}");
+        let mut sys = System::new(&mut model);
+        let mut found = 0;
+        for point in 0..2 {
+            let x: Vec<f64> = (0..n)
+                .map(|i| x0[i] + point as f64 * 0.1 * (1.0 + i as f64))
+                .collect();
+            let (mut f0, mut f1) = (vec![0.0; n], vec![0.0; n]);
+            sys.rhs(0.5, &x, &mut f0, Side::Right);
+            for j in 0..n {
+                let mut xp = x.clone();
+                xp[j] += 1e-6 * (1.0 + x[j].abs());
+                sys.rhs(0.5, &xp, &mut f1, Side::Right);
+                for i in 0..n {
+                    if f1[i] != f0[i] {
+                        found += 1;
+                        assert!(
+                            pattern.contains(i, j),
+                            "{name}: d(dx{i}/dt)/dx{j} = {:e} by differences, outside the pattern",
+                            (f1[i] - f0[i]) / (xp[j] - x[j])
+                        );
+                    }
+                }
+            }
+        }
+        // Every diagram here is a loop: some derivative reads some state, so the check is not
+        // vacuous.
+        eprintln!("{name}: {n} states, {} in the pattern, {found} non-zero differences", pattern.nnz());
+        assert!(found > 0, "{name}: no non-zero difference");
     }
 }
