@@ -2,12 +2,19 @@
 //! (`bench/peers/stiff_*.yaml`, run at rtol 1e-8) and on the Fig. 3 loop, which is not stiff
 //! (`benches/fixtures/fig03_flat.yaml`, rtol 1e-6). Compile excluded, rows discarded. Results
 //! and the machine they ran on go in BENCHMARKS.md.
+//!
+//! `lag_chain/{dense,sparse}/N`: `rodas4` on a chain of `N` lags (the diagram of
+//! `chain_of_400_lags_matches_the_cascade_closed_form`), its Jacobian forced dense and forced
+//! sparse: the crossover that sets the size rule (`solver::DENSE_BELOW_STATES`) and the
+//! 400-lag rows. `BENCH_LAGS=N1,N2,...` picks the sizes (default 16,32,64,128,400; 2000 runs
+//! sparse only, the dense LU takes tens of seconds a run).
 
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
-use blocksim_engine::compile::compile_file;
+use blocksim_engine::compile::{compile_file, compile_str};
+use blocksim_engine::jacobian::{with_forced_storage, Storage};
 use blocksim_engine::options::SolverKind;
 use blocksim_engine::record::NullRecorder;
 use blocksim_engine::sim::simulate_with;
@@ -45,5 +52,61 @@ fn stiff(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, stiff);
+/// `n` lags `1/(τ_k s + 1)`, `τ_k = 10^(-3 + 3k/(n - 1))`, after a unit step; [0, 2] s, rodas4,
+/// rtol 1e-8, atol 1e-10, the last stage recorded.
+fn lag_chain_yaml(n: usize) -> String {
+    let mut yaml = String::from(
+        "simulation: {stop: 2, solver: rodas4, rtol: 1e-8, atol: 1e-10}\nblocks:\n  \
+         u: {type: step, time: 0}\n",
+    );
+    for k in 0..n {
+        let tau = 10f64.powf(-3.0 + 3.0 * k as f64 / (n - 1) as f64);
+        let input = if k == 0 {
+            "u".to_string()
+        } else {
+            format!("y{}", k - 1)
+        };
+        yaml +=
+            &format!("  y{k}: {{type: transfer_fcn, tf: \"1/({tau:e}*s + 1)\", in: [{input}]}}\n");
+    }
+    yaml + &format!("record: [y{}]\n", n - 1)
+}
+
+fn lag_chain(c: &mut Criterion) {
+    let registry = blocksim::registry();
+    let sizes: Vec<usize> = std::env::var("BENCH_LAGS")
+        .unwrap_or_else(|_| "16,32,64,128,400".into())
+        .split(',')
+        .map(|v| {
+            v.trim()
+                .parse()
+                .expect("BENCH_LAGS: sizes separated by commas")
+        })
+        .collect();
+    let mut group = c.benchmark_group("lag_chain");
+    group.sample_size(10);
+    for &n in &sizes {
+        let yaml = lag_chain_yaml(n);
+        for (name, storage) in [("dense", Storage::Dense), ("sparse", Storage::Sparse)] {
+            if n > 1000 && storage == Storage::Dense {
+                continue;
+            }
+            group.bench_with_input(BenchmarkId::new(name, n), &storage, |b, &storage| {
+                b.iter_batched(
+                    || compile_str(&yaml, &[], &registry).unwrap(),
+                    |mut model| {
+                        with_forced_storage(storage, || {
+                            let options = model.options.clone();
+                            simulate_with(&mut model, &options, &mut NullRecorder, None).unwrap()
+                        })
+                    },
+                    criterion::BatchSize::SmallInput,
+                )
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, stiff, lag_chain);
 criterion_main!(benches);

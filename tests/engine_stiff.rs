@@ -44,7 +44,11 @@ fn two_pole_stiff_step_with(solver: &str) {
     let steps = stats.accepted_steps + stats.rejected_steps;
     assert!(steps < 500, "{solver}: {steps} steps: {stats:?}");
     // Two states: below the size where a sparse LU pays, the dense path.
-    assert_eq!(stats.jacobian, Some(LinearAlgebra::Dense { n: 2 }), "{solver}");
+    assert_eq!(
+        stats.jacobian,
+        Some(LinearAlgebra::Dense { n: 2 }),
+        "{solver}"
+    );
     let err = max_error(&rec, "y", 0.0, 10.0, |t| two_pole_step(1e-5, t));
     assert!(err < 1e-8, "{solver}: max error {err} at the steps");
     let (rec, _) = run(&diagram(", output_step: 0.001"));
@@ -574,8 +578,9 @@ fn structural_pattern_covers_every_finite_difference_entry() {
         "fig10_rm_dtc_ipdt.yaml",
         "fig15_dipdt_integrator_limited.yaml",
     ] {
-        let model = blocksim_engine::compile::compile_file(&root.join(name), &[], &blocksim::registry())
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let model =
+            blocksim_engine::compile::compile_file(&root.join(name), &[], &blocksim::registry())
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
         models.push((name.to_string(), model));
     }
     for (name, mut model) in models {
@@ -613,7 +618,10 @@ fn structural_pattern_covers_every_finite_difference_entry() {
         }
         // Every diagram here is a loop: some derivative reads some state, so the check is not
         // vacuous.
-        eprintln!("{name}: {n} states, {} in the pattern, {found} non-zero differences", pattern.nnz());
+        eprintln!(
+            "{name}: {n} states, {} in the pattern, {found} non-zero differences",
+            pattern.nnz()
+        );
         assert!(found > 0, "{name}: no non-zero difference");
     }
 }

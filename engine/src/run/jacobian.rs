@@ -340,7 +340,15 @@ impl Structure {
         // Does a moved input `q` move block `b`'s outputs?
         let passes = |b: usize, q: usize| match model.delay_of[b] {
             Some(d) => model.delays[d].delay <= 0.0,
-            None => !held[b] && model.info[b].ports.feedthrough.get(q).copied().unwrap_or(true),
+            None => {
+                !held[b]
+                    && model.info[b]
+                        .ports
+                        .feedthrough
+                        .get(q)
+                        .copied()
+                        .unwrap_or(true)
+            }
         };
         let stateful = {
             let mut v = vec![false; nb];

@@ -232,7 +232,10 @@ enum StageLu {
     /// No Jacobian yet (or the sparse analysis failed: every step is refused).
     None,
     /// Factorized in place (L below the diagonal, U on and above), and its row pivots.
-    Dense { lu: Vec<f64>, pivots: Vec<usize> },
+    Dense {
+        lu: Vec<f64>,
+        pivots: Vec<usize>,
+    },
     Sparse(SparseLu),
 }
 

@@ -642,7 +642,11 @@ impl<'m, 'h> Run<'m, 'h> {
         }
         self.stats.rhs_evaluations = self.sys.rhs_evaluations;
         self.stats.output_evaluations = self.sys.output_evaluations;
-        self.stats.jacobian = self.sys.jacobian_work.as_ref().map(JacobianWork::linear_algebra);
+        self.stats.jacobian = self
+            .sys
+            .jacobian_work
+            .as_ref()
+            .map(JacobianWork::linear_algebra);
         Ok(self.stats.clone())
     }
 

@@ -127,11 +127,14 @@ impl std::fmt::Display for LinearAlgebra {
     }
 }
 
-/// Below this many states the Jacobian is dense whatever its pattern (BENCHMARKS.md, "Dense or
-/// sparse": the measured crossover on lag chains).
-pub const DENSE_BELOW_STATES: usize = 64;
+/// Below this many states the Jacobian is dense whatever its pattern. Measured on lag chains
+/// (BENCHMARKS.md, "Dense or sparse"): the two paths tie at 16 states, sparse is 1.8× faster
+/// at 32 and 3.6× at 64; a chain's bidiagonal pattern is the sparse LU's best case, so the
+/// bound sits at the first size where sparse clearly wins rather than at the tie.
+pub const DENSE_BELOW_STATES: usize = 32;
 /// Above this fraction of structural non-zeros the Jacobian is dense whatever its size: the
-/// sparse LU's fill and indexing cost more than the dense one's flops.
+/// sparse LU's fill and indexing then cost more than the dense one's flops. A conventional
+/// bound (a fifth of the entries), not measured here.
 pub const DENSE_ABOVE_DENSITY: f64 = 0.2;
 
 /// The rule "sparse or dense by size": dense below [`DENSE_BELOW_STATES`] states or above

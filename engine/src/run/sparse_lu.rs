@@ -41,13 +41,8 @@ impl SparseLu {
                 rows.binary_search(&j).ok().map(|p| pattern.col_ptr[j] + p)
             })
             .collect::<Option<Vec<usize>>>()?;
-        let structure = SymbolicSparseColMatRef::new_checked(
-            n,
-            n,
-            &pattern.col_ptr,
-            None,
-            &pattern.row_idx,
-        );
+        let structure =
+            SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
         let symbolic = factorize_symbolic_lu(structure, Default::default()).ok()?;
         let factor_memory = MemBuffer::new(
             symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
