@@ -376,8 +376,8 @@ impl Structure {
             deriv_blocks.push(owner);
             while let Some(b) = stack.pop() {
                 reach_blocks.push(b);
-                for s in model.output_offset[b]..model.output_offset[b + 1] {
-                    for &(r, q) in &readers[s] {
+                for readers_of in &readers[model.output_offset[b]..model.output_offset[b + 1]] {
+                    for &(r, q) in readers_of {
                         if stateful[r] && deriv_seen[r] != j {
                             deriv_seen[r] = j;
                             deriv_blocks.push(r);
@@ -428,7 +428,6 @@ impl System<'_> {
         side: Side,
         work: &mut JacobianWork,
     ) -> JacobianSource {
-        let n = x.len();
         self.outputs(t, x, side);
         let chained = self.jacobian_from_models(t, x, work);
         work.matrix_chained = chained.is_some();
@@ -442,9 +441,9 @@ impl System<'_> {
         work.signals.copy_from_slice(&self.signals);
         work.xp.copy_from_slice(x);
         work.matrix.fill(0.0);
-        for j in 0..n {
-            let delta = (f64::EPSILON * x[j].abs().max(1e-5)).sqrt();
-            work.xp[j] = x[j] + delta;
+        for (j, &xj) in x.iter().enumerate() {
+            let delta = (f64::EPSILON * xj.abs().max(1e-5)).sqrt();
+            work.xp[j] = xj + delta;
             let mut fp = std::mem::take(&mut work.fp);
             self.rhs(t, &work.xp, &mut fp, side);
             for p in work.pattern.col_ptr[j]..work.pattern.col_ptr[j + 1] {
@@ -453,7 +452,7 @@ impl System<'_> {
             }
             work.scatter_column(j);
             work.fp = fp;
-            work.xp[j] = x[j];
+            work.xp[j] = xj;
         }
         self.signals.copy_from_slice(&work.signals);
         JacobianSource::FiniteDifferences

@@ -186,7 +186,8 @@ impl Rodas4 {
             }
             JacobianRef::Sparse { pattern, values } => {
                 if !matches!(&self.lu, StageLu::Sparse(lu) if lu.is_for(pattern)) {
-                    self.lu = SparseLu::new(pattern).map_or(StageLu::None, StageLu::Sparse);
+                    self.lu = SparseLu::new(pattern)
+                        .map_or(StageLu::None, |lu| StageLu::Sparse(Box::new(lu)));
                 }
                 self.jac.resize(values.len(), 0.0);
                 self.jac.copy_from_slice(values);
@@ -232,11 +233,9 @@ enum StageLu {
     /// No Jacobian yet (or the sparse analysis failed: every step is refused).
     None,
     /// Factorized in place (L below the diagonal, U on and above), and its row pivots.
-    Dense {
-        lu: Vec<f64>,
-        pivots: Vec<usize>,
-    },
-    Sparse(SparseLu),
+    Dense { lu: Vec<f64>, pivots: Vec<usize> },
+    /// Boxed: the analysis and factors are a few hundred bytes of handles.
+    Sparse(Box<SparseLu>),
 }
 
 impl StageLu {

@@ -150,9 +150,8 @@ mod tests {
         let a: [&[f64]; 3] = [&[0.0, 2.0, 1.0], &[1.0, 1.0, 0.0], &[3.0, 0.0, 1.0]];
         let pattern = pattern_of(&a);
         let mut jacobian = Vec::new();
-        for j in 0..3 {
-            for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                let i = pattern.row_idx[p];
+        for (j, column) in pattern.col_ptr.windows(2).enumerate() {
+            for &i in &pattern.row_idx[column[0]..column[1]] {
                 jacobian.push(f64::from(u8::from(i == j)) - a[i][j]);
             }
         }
