@@ -687,6 +687,7 @@ impl Block for StateSpace {
             feedthrough,
             states: self.n,
             zero_crossings: 0,
+            ..Ports::default()
         }
     }
     fn initial_state(&self, x0: &mut [f64]) {

@@ -433,6 +433,7 @@ impl Block for DiscreteLinear {
             feedthrough,
             states: 0,
             zero_crossings: 0,
+            ..Ports::default()
         }
     }
     fn output(&self, _t: f64, _x: &[f64], _u: &[f64], y: &mut [f64]) {

@@ -26,10 +26,12 @@
 //!   `transport_delay`, `variable_transport_delay`;
 //! * [`nonlinear`] — `saturation`, `saturation_dynamic`;
 //! * [`discontinuities`] — `dead_zone`, `relay`, `quantizer`, `coulomb_viscous_friction`;
+//! * [`rate_backlash`] — `rate_limiter`, `backlash` (corners that depend on the input's rate);
 //! * [`routing`] — `switch`;
 //! * [`lookup`] — `lookup_1d`, `lookup_2d`;
 //! * [`fcn`] — `fcn` (an expression of the inputs);
-//! * [`pid`] — `pid` (continuous or, with `sample_time`, discrete; 1DOF or 2DOF);
+//! * [`pid`] — `pid` (continuous or, with `sample_time`, discrete; 1DOF or 2DOF) and
+//!   `discrete_pid` (the same block, `sample_time` required);
 //! * [`from_file`] — `from_file` (CSV data as signals);
 //! * [`discrete`] — `zero_order_hold`, `unit_delay`, `discrete_transfer_fcn`,
 //!   `discrete_state_space`, `discrete_integrator`;
@@ -59,6 +61,7 @@ pub mod lookup;
 pub mod math;
 pub mod nonlinear;
 pub mod pid;
+pub mod rate_backlash;
 pub mod routing;
 pub mod sources;
 pub mod structural;
@@ -71,6 +74,7 @@ pub fn register_standard(registry: &mut Registry) {
     continuous::register(registry);
     nonlinear::register(registry);
     discontinuities::register(registry);
+    rate_backlash::register(registry);
     routing::register(registry);
     lookup::register(registry);
     fcn::register(registry);

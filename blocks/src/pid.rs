@@ -40,9 +40,10 @@ use crate::discrete::{sample_time_fields, sampled_model, IntegratorMethod, OFFSE
 use crate::nonlinear::SatMode;
 use crate::util::{integer, ordered_limits};
 
-/// Register `pid`.
+/// Register `pid` and `discrete_pid`.
 pub fn register(registry: &mut Registry) {
     registry.register(PID);
+    registry.register(DISCRETE_PID);
 }
 
 pub static PID: BlockType = BlockType {
@@ -50,104 +51,142 @@ pub static PID: BlockType = BlockType {
     summary: "PID controller, as Simulink's PID Controller (dof: 1, input u = error) or PID Controller (2DOF) (dof: 2, inputs r, y): P (b r - y) + I/s (r - y) + D N s/(s + N) (c r - y), saturated to [lower, upper] with anti-windup; continuous, or discrete with `sample_time` (1/s becomes the integrator_method's and filter_method's F(z), states updated after the hit's outputs, output held between hits).",
     inputs: "u (dof: 1, the error) or r, y (dof: 2, setpoint and measurement)",
     outputs: "y",
-    params: &[
-        ParamDoc {
-            name: "dof",
-            kind: ParamKind::Number,
-            default: Some("1"),
-            doc: "1 (one input, the error) or 2 (inputs r and y, setpoint weights b and c).",
-        },
-        ParamDoc {
-            name: "form",
-            kind: ParamKind::Text,
-            default: Some("parallel"),
-            doc: "\"parallel\" (P + I/s + D N s/(s+N)) or \"ideal\" (P (1 + I/s + D N s/(s+N))).",
-        },
-        ParamDoc {
-            name: "p",
-            kind: ParamKind::Number,
-            default: Some("1"),
-            doc: "Proportional gain P, finite.",
-        },
-        ParamDoc {
-            name: "i",
-            kind: ParamKind::Number,
-            default: Some("1"),
-            doc: "Integral gain I, finite.",
-        },
-        ParamDoc {
-            name: "d",
-            kind: ParamKind::Number,
-            default: Some("0"),
-            doc: "Derivative gain D, finite.",
-        },
-        ParamDoc {
-            name: "n",
-            kind: ParamKind::Number,
-            default: Some("100"),
-            doc: "Derivative filter coefficient N, > 0 and finite (the filter's pole is at -N).",
-        },
-        ParamDoc {
-            name: "b",
-            kind: ParamKind::Number,
-            default: Some("1"),
-            doc: "Setpoint weight of the proportional term (dof: 2 only), finite.",
-        },
-        ParamDoc {
-            name: "c",
-            kind: ParamKind::Number,
-            default: Some("1"),
-            doc: "Setpoint weight of the derivative term (dof: 2 only), finite.",
-        },
-        ParamDoc {
-            name: "upper",
-            kind: ParamKind::Number,
-            default: Some(".inf"),
-            doc: "Upper output limit (.inf: none), >= `lower`.",
-        },
-        ParamDoc {
-            name: "lower",
-            kind: ParamKind::Number,
-            default: Some("-.inf"),
-            doc: "Lower output limit (-.inf: none).",
-        },
-        ParamDoc {
-            name: "anti_windup",
-            kind: ParamKind::Text,
-            default: Some("none"),
-            doc: "\"none\", \"clamping\" (the integrator holds while the output is saturated and its input drives further into the limit; start and end located) or \"back_calculation\" (x_i' = I e + kb (u - v)); only matters with a limit. Both states start at 0, Simulink's default; its initial-condition, tracking and external-reset options are not offered.",
-        },
-        ParamDoc {
-            name: "kb",
-            kind: ParamKind::Number,
-            default: Some("1"),
-            doc: "Back-calculation gain, >= 0 and finite (anti_windup: back_calculation only).",
-        },
-        ParamDoc {
-            name: "sample_time",
-            kind: ParamKind::Number,
-            default: Some("none (continuous)"),
-            doc: "Absent: continuous. Given (> 0, finite): the controller is discrete (Simulink's discrete PID), with hits at start + offset + k sample_time, the output held between hits (0, clipped to the limits, before the first); its linear model is exactly H(e^(sT)), H(z) the formula above (0 while saturated; not Simulink's rate-converted model, docs/linear-analysis.md). Anti-windup then acts on the integrator's state update only (with a backward_euler or trapezoidal integrator Simulink also drops the clamped current sample from the output; we do not). With filter_method forward_euler and d != 0, n * sample_time must be < 2 (the filter is unstable otherwise).",
-        },
-        ParamDoc {
-            doc: "Discrete only: the time of the first hit after the start, >= 0 and < sample_time.",
-            ..OFFSET
-        },
-        ParamDoc {
-            name: "integrator_method",
-            kind: ParamKind::Text,
-            default: Some("forward_euler"),
-            doc: "Discrete only: the integral term's 1/s as \"forward_euler\" T/(z-1), \"backward_euler\" T z/(z-1) or \"trapezoidal\" (T/2)(z+1)/(z-1).",
-        },
-        ParamDoc {
-            name: "filter_method",
-            kind: ParamKind::Text,
-            default: Some("forward_euler"),
-            doc: "Discrete only: the derivative filter's 1/s, the same three choices.",
-        },
-    ],
+    params: &PID_PARAMS,
     build: build_pid,
 };
+
+/// Where `sample_time` is in [`PID_PARAMS`] (`discrete_pid` documents it as required).
+const SAMPLE_TIME_PARAM: usize = 12;
+
+/// `pid`'s fields, in listing order.
+const PID_PARAMS: [ParamDoc; 16] = [
+    ParamDoc {
+        name: "dof",
+        kind: ParamKind::Number,
+        default: Some("1"),
+        doc: "1 (one input, the error) or 2 (inputs r and y, setpoint weights b and c).",
+    },
+    ParamDoc {
+        name: "form",
+        kind: ParamKind::Text,
+        default: Some("parallel"),
+        doc: "\"parallel\" (P + I/s + D N s/(s+N)) or \"ideal\" (P (1 + I/s + D N s/(s+N))).",
+    },
+    ParamDoc {
+        name: "p",
+        kind: ParamKind::Number,
+        default: Some("1"),
+        doc: "Proportional gain P, finite.",
+    },
+    ParamDoc {
+        name: "i",
+        kind: ParamKind::Number,
+        default: Some("1"),
+        doc: "Integral gain I, finite.",
+    },
+    ParamDoc {
+        name: "d",
+        kind: ParamKind::Number,
+        default: Some("0"),
+        doc: "Derivative gain D, finite.",
+    },
+    ParamDoc {
+        name: "n",
+        kind: ParamKind::Number,
+        default: Some("100"),
+        doc: "Derivative filter coefficient N, > 0 and finite (the filter's pole is at -N).",
+    },
+    ParamDoc {
+        name: "b",
+        kind: ParamKind::Number,
+        default: Some("1"),
+        doc: "Setpoint weight of the proportional term (dof: 2 only), finite.",
+    },
+    ParamDoc {
+        name: "c",
+        kind: ParamKind::Number,
+        default: Some("1"),
+        doc: "Setpoint weight of the derivative term (dof: 2 only), finite.",
+    },
+    ParamDoc {
+        name: "upper",
+        kind: ParamKind::Number,
+        default: Some(".inf"),
+        doc: "Upper output limit (.inf: none), >= `lower`.",
+    },
+    ParamDoc {
+        name: "lower",
+        kind: ParamKind::Number,
+        default: Some("-.inf"),
+        doc: "Lower output limit (-.inf: none).",
+    },
+    ParamDoc {
+        name: "anti_windup",
+        kind: ParamKind::Text,
+        default: Some("none"),
+        doc: "\"none\", \"clamping\" (the integrator holds while the output is saturated and its input drives further into the limit; start and end located) or \"back_calculation\" (x_i' = I e + kb (u - v)); only matters with a limit. Both states start at 0, Simulink's default; its initial-condition, tracking and external-reset options are not offered.",
+    },
+    ParamDoc {
+        name: "kb",
+        kind: ParamKind::Number,
+        default: Some("1"),
+        doc: "Back-calculation gain, >= 0 and finite (anti_windup: back_calculation only).",
+    },
+    ParamDoc {
+        name: "sample_time",
+        kind: ParamKind::Number,
+        default: Some("none (continuous)"),
+        doc: "Absent: continuous. Given (> 0, finite): the controller is discrete (Simulink's discrete PID), with hits at start + offset + k sample_time, the output held between hits (0, clipped to the limits, before the first); its linear model is exactly H(e^(sT)), H(z) the formula above (0 while saturated; not Simulink's rate-converted model, docs/linear-analysis.md). Anti-windup then acts on the integrator's state update only (with a backward_euler or trapezoidal integrator Simulink also drops the clamped current sample from the output; we do not). With filter_method forward_euler and d != 0, n * sample_time must be < 2 (the filter is unstable otherwise).",
+    },
+    ParamDoc {
+        doc: "Discrete only: the time of the first hit after the start, >= 0 and < sample_time.",
+        ..OFFSET
+    },
+    ParamDoc {
+        name: "integrator_method",
+        kind: ParamKind::Text,
+        default: Some("forward_euler"),
+        doc: "Discrete only: the integral term's 1/s as \"forward_euler\" T/(z-1), \"backward_euler\" T z/(z-1) or \"trapezoidal\" (T/2)(z+1)/(z-1).",
+    },
+    ParamDoc {
+        name: "filter_method",
+        kind: ParamKind::Text,
+        default: Some("forward_euler"),
+        doc: "Discrete only: the derivative filter's 1/s, the same three choices.",
+    },
+];
+
+/// `discrete_pid`'s fields: `pid`'s, `sample_time` required.
+const DISCRETE_PID_PARAMS: [ParamDoc; 16] = {
+    let mut params = PID_PARAMS;
+    params[SAMPLE_TIME_PARAM] = ParamDoc {
+        name: "sample_time",
+        kind: ParamKind::Number,
+        default: None,
+        doc: "Required, > 0 and finite: the controller's sample time (everything else as `pid` with `sample_time`).",
+    };
+    params
+};
+
+pub static DISCRETE_PID: BlockType = BlockType {
+    name: "discrete_pid",
+    summary: "Discrete PID controller, as Simulink's Discrete PID Controller: the discrete form of `pid` (the same block and fields, `sample_time` required): 1/s in the integral term and the derivative filter becomes the integrator_method's and filter_method's F(z), states updated after the hit's outputs, output held between hits.",
+    inputs: "u (dof: 1, the error) or r, y (dof: 2, setpoint and measurement)",
+    outputs: "y",
+    params: &DISCRETE_PID_PARAMS,
+    build: build_discrete_pid,
+};
+
+/// `discrete_pid`: `pid` with `sample_time` required.
+fn build_discrete_pid(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
+    if !args.has("sample_time") {
+        return Err(BuildError::param(
+            "sample_time",
+            "`discrete_pid` needs `sample_time` (> 0 and finite, the time between hits); for the continuous controller use `pid`",
+        ));
+    }
+    build_pid(args)
+}
 
 /// Anti-windup method.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -697,5 +736,24 @@ impl Block for DiscretePid {
         self.g = 0.0;
         self.v = 0.0;
         self.y = 0.0_f64.max(self.lower).min(self.upper);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `discrete_pid` lists `pid`'s fields, only `sample_time` documented as required.
+    #[test]
+    fn discrete_pid_lists_pids_fields_with_sample_time_required() {
+        assert_eq!(PID_PARAMS[SAMPLE_TIME_PARAM].name, "sample_time");
+        assert!(PID_PARAMS[SAMPLE_TIME_PARAM].default.is_some());
+        assert!(DISCRETE_PID_PARAMS[SAMPLE_TIME_PARAM].default.is_none());
+        for (k, (a, b)) in PID_PARAMS.iter().zip(&DISCRETE_PID_PARAMS).enumerate() {
+            assert_eq!(a.name, b.name);
+            if k != SAMPLE_TIME_PARAM {
+                assert_eq!((a.default, a.doc), (b.default, b.doc));
+            }
+        }
     }
 }

@@ -15,8 +15,7 @@ pub(crate) fn ports_owned(inputs: Vec<String>, outputs: Vec<String>) -> Ports {
         inputs,
         outputs,
         feedthrough: vec![true; n],
-        states: 0,
-        zero_crossings: 0,
+        ..Ports::default()
     }
 }
 

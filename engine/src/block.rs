@@ -17,6 +17,18 @@
 //!   functions; when one changes sign it locates the time, ends the step there, and calls
 //!   [`Block::update_mode`] with the values just past the crossing. This is the zero-crossing
 //!   semantics Simulink documents.
+//! * A block whose corners depend on how fast an input moves (a rate limiter: "the input's
+//!   slope crosses the limit"; a backlash: "the input turns") declares those inputs in
+//!   [`Ports::rate_inputs`]. The engine then appends `du_i/dt` of each of them, in the order
+//!   declared, after the regular inputs in the `u` it passes to [`Block::zero_crossings`] and
+//!   [`Block::update_mode`], never to `output` or `derivative` (there it would be circular
+//!   through a loop: the rate of an input depends on the block's own output). The rate is the
+//!   derivative along the flow in the current (frozen) modes, from the right at a landing; see
+//!   ARCHITECTURE.md ("Input rates") for how it is computed and how accurate it is.
+//! * A block that needs its own output just before a jump of its input (the value at the left
+//!   of a landing, which `update_mode` does not see) sets [`Ports::step_accepted`] and keeps
+//!   what it needs in [`Block::step_accepted`], which the engine calls at the end of every
+//!   accepted step with the values from the left, before the landing at that time is handled.
 
 #![warn(missing_docs)]
 
@@ -35,6 +47,11 @@ pub struct Ports {
     pub states: usize,
     /// Number of zero-crossing functions (fixed, whatever the mode).
     pub zero_crossings: usize,
+    /// Inputs whose time rates the block reads: `du_i/dt` of each, in this order, follows the
+    /// regular inputs in `u` in [`Block::zero_crossings`] and [`Block::update_mode`].
+    pub rate_inputs: Vec<usize>,
+    /// The engine calls [`Block::step_accepted`] at the end of every accepted step.
+    pub step_accepted: bool,
 }
 
 impl Ports {
@@ -47,6 +64,8 @@ impl Ports {
             feedthrough: vec![true; inputs.len()],
             states: 0,
             zero_crossings: 0,
+            rate_inputs: Vec::new(),
+            step_accepted: false,
         }
     }
 
@@ -65,6 +84,19 @@ impl Ports {
     /// Builder: set the number of zero-crossing functions.
     pub fn with_zero_crossings(mut self, n: usize) -> Ports {
         self.zero_crossings = n;
+        self
+    }
+
+    /// Builder: the inputs (port indices) whose time rates the block reads in
+    /// [`Block::zero_crossings`] and [`Block::update_mode`], appended to `u` in this order.
+    pub fn with_rate_inputs(mut self, inputs: &[usize]) -> Ports {
+        self.rate_inputs = inputs.to_vec();
+        self
+    }
+
+    /// Builder: the block wants [`Block::step_accepted`] called at every accepted step's end.
+    pub fn with_step_accepted(mut self) -> Ports {
+        self.step_accepted = true;
         self
     }
 }
@@ -178,15 +210,26 @@ pub trait Block: Send {
     fn derivative(&self, _t: f64, _x: &[f64], _u: &[f64], _dx: &mut [f64]) {}
 
     /// Zero-crossing functions in the current mode: continuous in `(t, x, u)`; the engine
-    /// locates every sign change.
+    /// locates every sign change. With [`Ports::rate_inputs`], `u` ends with those inputs'
+    /// rates.
     fn zero_crossings(&self, _t: f64, _x: &[f64], _u: &[f64], _z: &mut [f64]) {}
 
     /// Choose the mode from the values at an event, a breakpoint, a sample hit or the start
     /// (values just past the crossing). May reset the block's states (a limited integrator
-    /// clamps onto its limit). Returns true when the mode or the state changed.
+    /// clamps onto its limit). Returns true when the mode or the state changed. With
+    /// [`Ports::rate_inputs`], `u` ends with those inputs' rates (from the right). The engine
+    /// may call it several times at one time (until every block's mode settles): it must give
+    /// the same answer for the same values, and report no change the second time.
     fn update_mode(&mut self, _t: f64, _x: &mut [f64], _u: &[f64]) -> bool {
         false
     }
+
+    /// Called at the end of every accepted step (Simulink's major time step) when
+    /// [`Ports::step_accepted`] is set, with the values there from the left: the block's
+    /// inputs and states just before whatever the landing at `t`, if there is one, switches.
+    /// A block keeps here what [`Block::update_mode`] needs of the time just before a jump
+    /// (its own output). Not called at the start time. Must not allocate.
+    fn step_accepted(&mut self, _t: f64, _x: &[f64], _u: &[f64]) {}
 
     /// The first time strictly after `after` at which this block's output has a corner or a
     /// jump known in advance (a step's switching time, a pulse's next edge), or `None`. The

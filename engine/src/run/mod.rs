@@ -8,6 +8,7 @@
 pub mod auto;
 pub mod delay;
 pub mod jacobian;
+mod rates;
 pub mod record;
 pub mod rosenbrock;
 pub mod sim;

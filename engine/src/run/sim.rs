@@ -43,6 +43,7 @@ use crate::run::delay::{
     interpolation_error, time_eps, DelayLine, Side, SEGMENT_POINTS, SEGMENT_THETAS,
 };
 use crate::run::jacobian::{JacobianSource, JacobianWork};
+use crate::run::rates::RateWork;
 use crate::run::record::Recorder;
 use crate::run::rosenbrock::Rodas4;
 use crate::run::solver::{Dopri5, FixedStep, Problem, Stepper};
@@ -113,7 +114,7 @@ fn zero_crossing_cone(model: &Model) -> Vec<usize> {
 
 /// `roots` and every block they read through direct feedthrough, transitively, in execution
 /// order.
-fn cone(model: &Model, mut stack: Vec<usize>) -> Vec<usize> {
+pub(crate) fn cone(model: &Model, mut stack: Vec<usize>) -> Vec<usize> {
     let nb = model.blocks.len();
     let mut needed = vec![false; nb];
     while let Some(b) = stack.pop() {
@@ -278,13 +279,18 @@ struct Slot {
 pub struct System<'m> {
     pub model: &'m mut Model,
     pub signals: Vec<f64>,
-    inbuf: Vec<f64>,
+    /// One block's inputs (and its input rates after them, [`crate::run::rates`]).
+    pub(crate) inbuf: Vec<f64>,
     pub lines: Vec<DelayLine>,
     slots: Vec<Slot>,
     rhs_evaluations: usize,
     output_evaluations: usize,
     /// The implicit method's Jacobian and its scratch ([`Problem::jacobian`]).
     jacobian_work: Option<JacobianWork>,
+    /// The input rates and accepted-step notices (`None`: no block asks for either).
+    pub(crate) rate_work: Option<RateWork>,
+    /// The time scale the input rates are differenced on (the run's largest step).
+    pub(crate) rate_time_scale: f64,
 }
 
 impl<'m> System<'m> {
@@ -298,6 +304,8 @@ impl<'m> System<'m> {
             .iter()
             .map(|d| DelayLine::new(d.delay, d.initial))
             .collect();
+        let rate_work = RateWork::new(model, |roots| cone(model, roots));
+        let max_rates = rate_work.as_ref().map_or(0, RateWork::max_per_block);
         let pair = |v: &[usize], b: usize| (v[b] as u32, v[b + 1] as u32);
         let slots = (0..model.blocks.len())
             .map(|b| Slot {
@@ -310,19 +318,21 @@ impl<'m> System<'m> {
             .collect();
         System {
             signals: vec![0.0; model.num_signals()],
-            inbuf: vec![0.0; max_inputs],
+            inbuf: vec![0.0; max_inputs + max_rates],
             lines,
             slots,
             rhs_evaluations: 0,
             output_evaluations: 0,
             jacobian_work: None,
+            rate_work,
+            rate_time_scale: model.options.effective_max_step(),
             model,
         }
     }
 
     /// Copy block `b`'s inputs into the input buffer; returns how many.
     #[inline]
-    fn gather(&mut self, b: usize) -> usize {
+    pub(crate) fn gather(&mut self, b: usize) -> usize {
         let (i0, i1) = self.slots[b].inputs;
         let (i0, i1) = (i0 as usize, i1 as usize);
         let sources = &self.model.input_signal[i0..i1];
@@ -366,18 +376,27 @@ impl<'m> System<'m> {
     }
 
     /// The outputs of the given blocks only (a subset of the execution order, in that order).
-    fn outputs_of(&mut self, blocks: &[usize], t: f64, x: &[f64], side: Side) {
+    pub(crate) fn outputs_of(&mut self, blocks: &[usize], t: f64, x: &[f64], side: Side) {
         self.output_evaluations += 1;
         for &b in blocks {
             self.block_output(b, t, x, side);
         }
     }
 
-    /// The zero-crossing functions at the current signals.
+    /// The zero-crossing functions at the current signals, inside a step (input rates from
+    /// the left).
     pub fn zero_crossings(&mut self, t: f64, x: &[f64], z: &mut [f64]) {
+        self.zero_crossings_on(t, x, z, Side::Left);
+    }
+
+    /// The zero-crossing functions at the current signals, input rates taken on `side` (with
+    /// rate inputs, every signal is recomputed at `(t, x)` first).
+    pub(crate) fn zero_crossings_on(&mut self, t: f64, x: &[f64], z: &mut [f64], side: Side) {
+        self.compute_input_rates(t, x, side);
         for k in 0..self.model.with_zc.len() {
             let b = self.model.with_zc[k];
             let ni = self.gather(b);
+            let ni = self.append_rates(b, ni);
             let slot = self.slots[b];
             let (s0, s1) = (slot.states.0 as usize, slot.states.1 as usize);
             let (z0, z1) = (
@@ -400,9 +419,11 @@ impl<'m> System<'m> {
         for _ in 0..MAX_MODE_SWEEPS {
             let mut changed = false;
             self.outputs(t, x, Side::Right);
+            self.compute_input_rates(t, x, Side::Right);
             for k in 0..self.model.order.len() {
                 let b = self.model.order[k];
                 let ni = self.gather(b);
+                let ni = self.append_rates(b, ni);
                 let (s0, s1) = (self.model.state_offset[b], self.model.state_offset[b + 1]);
                 if self.model.blocks[b].update_mode(t, &mut x[s0..s1], &self.inbuf[..ni]) {
                     changed = true;
@@ -548,7 +569,8 @@ impl<'m, 'h> Run<'m, 'h> {
         let zc_cone = zero_crossing_cone(model);
         let nb = model.blocks.len();
         let stop_window = opts.stop + time_eps(opts.stop);
-        let sys = System::new(model);
+        let mut sys = System::new(model);
+        sys.rate_time_scale = max_step.min(opts.stop - opts.start);
         Run {
             signals_end: vec![0.0; sys.signals.len()],
             sys,
@@ -876,7 +898,8 @@ impl<'m, 'h> Run<'m, 'h> {
             });
         }
         if !self.z0.is_empty() {
-            self.sys.zero_crossings(t, &self.x, &mut self.z0);
+            self.sys
+                .zero_crossings_on(t, &self.x, &mut self.z0, Side::Right);
             for (s, &v) in self.zsign.iter_mut().zip(&self.z0) {
                 *s = sign(v);
             }
@@ -1157,6 +1180,7 @@ impl<'m, 'h> Run<'m, 'h> {
             std::mem::swap(&mut self.x, &mut self.x1);
             self.t = t_end;
             self.stats.accepted_steps += 1;
+            self.sys.notify_step_accepted(t_end, &self.x);
             if t_end - t <= time_eps(t) {
                 stalled += 1;
                 if stalled > MAX_STALLED_EVENTS {
