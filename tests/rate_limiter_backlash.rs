@@ -158,11 +158,9 @@ fn cosine_corners_are_located() {
         lo >= -rate - 1e-9,
         "a row slope {lo} is below falling = -{rate}"
     );
-    assert!(
-        (6..=12).contains(&stats.events),
-        "six corners, each located at least once: {} events",
-        stats.events
-    );
+    // One event per corner: the rate's formula is the same where the crossing is located and
+    // where the block decides just past it, so no corner is found twice.
+    assert_eq!(stats.events, 6, "six corners");
 }
 
 /// u = sin t through backlash(width 0.5, initial 0): held at 0 until u = 0.25 (t = asin 0.25),
@@ -203,11 +201,7 @@ fn backlash_on_a_sine() {
         let near = nearest_row(&rec, at);
         assert!(near < 1e-9, "corner {at} is landed {near} away");
     }
-    assert!(
-        (5..=10).contains(&stats.events),
-        "five corners, each located at least once: {} events",
-        stats.events
-    );
+    assert_eq!(stats.events, 5, "five corners");
 }
 
 /// u = t + 0.3 H(t - 1) - 0.4 H(t - 2) through backlash(width 0.5, initial 0): held at 0 until
