@@ -24,7 +24,8 @@ use clap::Args;
 use plotters::prelude::*;
 
 use blocksim_engine::freq::{self, Complex, Crossing, FreqResponse, LoopMeasures, Peak};
-use blocksim_engine::linear::{self, json_string, BlockMode, InputPoint, Linearization};
+use blocksim_engine::linear::{self, BlockMode, InputPoint, Linearization};
+use serde::Serialize;
 
 use crate::{figure, output};
 
@@ -355,72 +356,97 @@ fn loop_text(name: &str, t: f64, grid: &[f64], m: &LoopMeasures) -> String {
     o
 }
 
-fn json_f(v: f64) -> String {
-    if v.is_finite() {
-        format!("{:?}", v + 0.0)
-    } else {
-        "null".into()
+/// A gain crossover in the loop report: its phase margin in degrees.
+#[derive(Serialize)]
+struct GainCrossingDocument {
+    omega: f64,
+    deg: f64,
+    re: f64,
+    im: f64,
+}
+
+impl From<&Crossing> for GainCrossingDocument {
+    fn from(c: &Crossing) -> Self {
+        GainCrossingDocument {
+            omega: c.omega,
+            deg: c.margin,
+            re: c.l.re,
+            im: c.l.im,
+        }
     }
 }
 
-fn crossing_json(c: &Crossing, key: &str) -> String {
-    format!(
-        "{{\"omega\": {}, \"{key}\": {}, \"re\": {}, \"im\": {}}}",
-        json_f(c.omega),
-        json_f(c.margin),
-        json_f(c.l.re),
-        json_f(c.l.im)
-    )
+/// A phase crossover in the loop report: its gain margin in dB.
+#[derive(Serialize)]
+struct PhaseCrossingDocument {
+    omega: f64,
+    db: f64,
+    re: f64,
+    im: f64,
 }
 
-fn peak_json(p: &Peak) -> String {
-    format!(
-        "{{\"value\": {}, \"omega\": {}, \"at_grid_end\": {}}}",
-        json_f(p.value),
-        json_f(p.omega),
-        p.at_grid_end
-    )
+impl From<&Crossing> for PhaseCrossingDocument {
+    fn from(c: &Crossing) -> Self {
+        PhaseCrossingDocument {
+            omega: c.omega,
+            db: c.margin,
+            re: c.l.re,
+            im: c.l.im,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct PeakDocument {
+    value: f64,
+    omega: f64,
+    at_grid_end: bool,
+}
+
+impl From<&Peak> for PeakDocument {
+    fn from(p: &Peak) -> Self {
+        PeakDocument {
+            value: p.value,
+            omega: p.omega,
+            at_grid_end: p.at_grid_end,
+        }
+    }
+}
+
+/// The `freq --loop --json` document, member by member in its order.
+#[derive(Serialize)]
+struct LoopDocument<'a> {
+    #[serde(rename = "loop")]
+    name: &'a str,
+    convention: &'static str,
+    t: f64,
+    /// First and last ω of the grid, and its number of points.
+    omega_range: (f64, f64, usize),
+    phase_margin: Option<GainCrossingDocument>,
+    gain_margin: Option<PhaseCrossingDocument>,
+    ms: PeakDocument,
+    mt: PeakDocument,
+    gain_crossovers: Vec<GainCrossingDocument>,
+    phase_crossovers: Vec<PhaseCrossingDocument>,
+    modes: &'a [BlockMode],
 }
 
 /// The loop report as JSON: `phase_margin` `{omega, deg, re, im}`, `gain_margin`
 /// `{omega, db, re, im}` (or null), every crossing, `ms`/`mt` `{value, omega, at_grid_end}`.
 fn loop_json(name: &str, t: f64, grid: &[f64], m: &LoopMeasures, modes: &[BlockMode]) -> String {
-    let gc: Vec<String> = m
-        .gain_crossovers
-        .iter()
-        .map(|c| crossing_json(c, "deg"))
-        .collect();
-    let pc: Vec<String> = m
-        .phase_crossovers
-        .iter()
-        .map(|c| crossing_json(c, "db"))
-        .collect();
-    let modes: Vec<String> = modes
-        .iter()
-        .map(|b| {
-            format!(
-                "{{\"block\": {}, \"type\": {}, \"mode\": {}}}",
-                json_string(&b.block),
-                json_string(&b.kind),
-                json_string(&b.mode)
-            )
-        })
-        .collect();
-    format!(
-        "{{\n  \"loop\": {},\n  \"convention\": \"L = -(signal / injected input), negative feedback\",\n  \"t\": {},\n  \"omega_range\": [{}, {}, {}],\n  \"phase_margin\": {},\n  \"gain_margin\": {},\n  \"ms\": {},\n  \"mt\": {},\n  \"gain_crossovers\": [{}],\n  \"phase_crossovers\": [{}],\n  \"modes\": [{}]\n}}\n",
-        json_string(name),
-        json_f(t),
-        json_f(grid[0]),
-        json_f(grid[grid.len() - 1]),
-        grid.len(),
-        m.phase_margin.as_ref().map(|c| crossing_json(c, "deg")).unwrap_or_else(|| "null".into()),
-        m.gain_margin.as_ref().map(|c| crossing_json(c, "db")).unwrap_or_else(|| "null".into()),
-        peak_json(&m.ms),
-        peak_json(&m.mt),
-        gc.join(", "),
-        pc.join(", "),
-        modes.join(", ")
-    )
+    linear::json::to_document(&LoopDocument {
+        name,
+        convention: "L = -(signal / injected input), negative feedback",
+        t,
+        omega_range: (grid[0], grid[grid.len() - 1], grid.len()),
+        phase_margin: m.phase_margin.as_ref().map(Into::into),
+        gain_margin: m.gain_margin.as_ref().map(Into::into),
+        ms: (&m.ms).into(),
+        mt: (&m.mt).into(),
+        gain_crossovers: m.gain_crossovers.iter().map(Into::into).collect(),
+        phase_crossovers: m.phase_crossovers.iter().map(Into::into).collect(),
+        modes,
+    })
 }
 
 /// The step of the phase axis's ticks: the smallest multiple of 45° (45, 90, 180, 360, ...)

@@ -93,14 +93,15 @@
 //! shortest round-trip form, so no precision is lost.
 
 use std::collections::HashMap;
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use nalgebra::{Complex, DMatrix};
+use serde::Serialize;
 
 use crate::block::{InternalDelay, LinearModel, ModelState};
 use crate::compile::Model;
 use crate::error::{Error, Location};
+use crate::linear::json;
 use crate::run::sim::{System, MAX_MODE_SWEEPS};
 use crate::suggest::did_you_mean;
 
@@ -393,10 +394,11 @@ fn check_model(lm: LinearModel, nc: usize, mi: usize, po: usize, u: &[f64]) -> B
 }
 
 /// A block's mode at the operating point, as reported by its linear model.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BlockMode {
     pub block: String,
-    /// The YAML type name.
+    /// The YAML type name (`type` in the JSON documents).
+    #[serde(rename = "type")]
     pub kind: String,
     pub mode: String,
 }
@@ -1096,7 +1098,7 @@ impl LinearSystem {
 }
 
 /// A delay of the internal-delay form, by names.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DelaySpec {
     pub block: String,
     pub delay: f64,
@@ -1262,64 +1264,68 @@ impl StateSpace {
 
     /// The JSON document of the module docs.
     pub fn to_json(&self) -> String {
-        let mut o = String::new();
-        let _ = writeln!(o, "{{");
-        let _ = writeln!(o, "  \"format\": \"blocksim-linearization\",");
-        let _ = writeln!(o, "  \"version\": 1,");
-        let _ = writeln!(o, "  \"model\": {},", json_string(&self.name));
-        let _ = writeln!(
-            o,
-            "  \"operating_point\": {{\"t\": {}, \"x\": {}}},",
-            json_number(self.t),
-            json_numbers(&self.state_values)
-        );
-        let _ = writeln!(o, "  \"states\": {},", json_strings(&self.states));
-        let _ = writeln!(o, "  \"inputs\": {},", json_strings(&self.inputs));
-        let _ = writeln!(o, "  \"outputs\": {},", json_strings(&self.outputs));
-        let delays: Vec<String> = self
-            .delays
-            .iter()
-            .map(|d| {
-                format!(
-                    "{{\"block\": {}, \"delay\": {}, \"input\": {}, \"output\": {}}}",
-                    json_string(&d.block),
-                    json_number(d.delay),
-                    json_string(&d.input),
-                    json_string(&d.output)
-                )
-            })
-            .collect();
-        let _ = writeln!(o, "  \"delays\": [{}],", delays.join(", "));
-        for (name, m) in [
-            ("a", &self.a),
-            ("b", &self.b),
-            ("c", &self.c),
-            ("d", &self.d),
-        ] {
-            let _ = writeln!(o, "  \"{name}\": {},", json_matrix(m));
-        }
-        let modes: Vec<String> = self
-            .modes
-            .iter()
-            .map(|m| {
-                format!(
-                    "{{\"block\": {}, \"type\": {}, \"mode\": {}}}",
-                    json_string(&m.block),
-                    json_string(&m.kind),
-                    json_string(&m.mode)
-                )
-            })
-            .collect();
-        let _ = writeln!(o, "  \"modes\": [{}],", modes.join(", "));
-        let _ = writeln!(
-            o,
-            "  \"pade\": {}",
-            self.pade
-                .map(|n| format!("{{\"order\": {n}}}"))
-                .unwrap_or_else(|| "null".into())
-        );
-        o.push_str("}\n");
-        o
+        json::to_document(&StateSpaceDocument {
+            format: "blocksim-linearization",
+            version: 1,
+            model: &self.name,
+            operating_point: OperatingPointDocument {
+                t: self.t,
+                x: &self.state_values,
+            },
+            states: &self.states,
+            inputs: &self.inputs,
+            outputs: &self.outputs,
+            delays: &self.delays,
+            a: Rows(&self.a),
+            b: Rows(&self.b),
+            c: Rows(&self.c),
+            d: Rows(&self.d),
+            modes: &self.modes,
+            pade: self.pade.map(|order| PadeDocument { order }),
+        })
+    }
+}
+
+/// The `blocksim linearize` document (module docs), member by member in its order.
+#[derive(Serialize)]
+struct StateSpaceDocument<'a> {
+    format: &'static str,
+    version: u32,
+    model: &'a str,
+    operating_point: OperatingPointDocument<'a>,
+    states: &'a [String],
+    inputs: &'a [String],
+    outputs: &'a [String],
+    delays: &'a [DelaySpec],
+    a: Rows<'a>,
+    b: Rows<'a>,
+    c: Rows<'a>,
+    d: Rows<'a>,
+    modes: &'a [BlockMode],
+    pade: Option<PadeDocument>,
+}
+
+#[derive(Serialize)]
+struct OperatingPointDocument<'a> {
+    t: f64,
+    x: &'a [f64],
+}
+
+#[derive(Serialize)]
+struct PadeDocument {
+    order: usize,
+}
+
+/// A matrix as a list of its rows.
+struct Rows<'a>(&'a DMatrix<f64>);
+
+impl Serialize for Rows<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(
+            self.0
+                .row_iter()
+                .map(|row| row.iter().copied().collect::<Vec<_>>()),
+        )
     }
 }
 
@@ -1358,56 +1364,6 @@ pub fn pade_realization(
     (a / delay, b / delay, cm, d)
 }
 
-fn json_number(v: f64) -> String {
-    if v.is_finite() {
-        format!("{:?}", v + 0.0)
-    } else {
-        "null".into()
-    }
-}
-
-fn json_numbers(v: &[f64]) -> String {
-    let items: Vec<String> = v.iter().map(|&x| json_number(x)).collect();
-    format!("[{}]", items.join(", "))
-}
-
-fn json_matrix(m: &DMatrix<f64>) -> String {
-    let rows: Vec<String> = (0..m.nrows())
-        .map(|i| json_numbers(&m.row(i).iter().copied().collect::<Vec<_>>()))
-        .collect();
-    if rows.is_empty() {
-        "[]".into()
-    } else {
-        format!("[\n    {}\n  ]", rows.join(",\n    "))
-    }
-}
-
-/// A JSON string literal.
-pub fn json_string(s: &str) -> String {
-    let mut o = String::with_capacity(s.len() + 2);
-    o.push('"');
-    for ch in s.chars() {
-        match ch {
-            '"' => o.push_str("\\\""),
-            '\\' => o.push_str("\\\\"),
-            '\n' => o.push_str("\\n"),
-            '\r' => o.push_str("\\r"),
-            '\t' => o.push_str("\\t"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(o, "\\u{:04x}", c as u32);
-            }
-            c => o.push(c),
-        }
-    }
-    o.push('"');
-    o
-}
-
-fn json_strings(v: &[String]) -> String {
-    let items: Vec<String> = v.iter().map(|s| json_string(s)).collect();
-    format!("[{}]", items.join(", "))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1435,13 +1391,5 @@ mod tests {
                 assert!((h.norm() - 1.0).abs() < 1e-12, "all-pass");
             }
         }
-    }
-
-    #[test]
-    fn json_escapes() {
-        assert_eq!(json_string("a\"b\\c\n"), "\"a\\\"b\\\\c\\n\"");
-        assert_eq!(json_number(1.0), "1.0");
-        assert_eq!(json_number(-0.0), "0.0");
-        assert_eq!(json_number(f64::NAN), "null");
     }
 }
