@@ -1,7 +1,8 @@
 //! Stage three: running a compiled [`Model`](crate::Model) through time.
 //!
 //! This folder owns the run loop ([`sim`]: step limits, breakpoints, located zero crossings,
-//! sample hits, recording), the integration methods behind their own trait ([`solver`]; the stiff [`rosenbrock`] method, its Jacobian from the blocks' linear models in [`jacobian`], and [`auto`], which switches between dopri5 and it), the
+//! sample hits, recording; the step's phases in `sim/step.rs`, zero-crossing location in
+//! `sim/events.rs`), the integration methods behind their own trait ([`solver`]; the stiff [`rosenbrock`] method, its Jacobian from the blocks' linear models in [`jacobian`], and [`auto`], which switches between dopri5 and it), the
 //! transport-delay histories ([`delay`]) and where rows go ([`record`]). The options a run is
 //! held to are the compiled model's ([`crate::compile::options`]).
 
