@@ -26,10 +26,7 @@ fn fig03(c: &mut Criterion) {
     c.bench_function("fig03_flat_30s_rtol1e-6", |b| {
         b.iter_batched(
             || compile_file(&path, &[], &registry).unwrap(),
-            |mut model| {
-                let options = model.options.clone();
-                simulate_with(&mut model, &options, &mut NullRecorder, None).unwrap()
-            },
+            |mut model| simulate_with(&mut model, &mut NullRecorder, None).unwrap(),
             criterion::BatchSize::SmallInput,
         )
     });
@@ -40,9 +37,8 @@ fn fig03(c: &mut Criterion) {
             b.iter_batched(
                 || compile_file(&path, &[], &registry).unwrap(),
                 |mut model| {
-                    let mut options = model.options.clone();
-                    options.stop = stop;
-                    simulate_with(&mut model, &options, &mut NullRecorder, None).unwrap()
+                    model.options.stop = stop;
+                    simulate_with(&mut model, &mut NullRecorder, None).unwrap()
                 },
                 criterion::BatchSize::SmallInput,
             )

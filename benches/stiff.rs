@@ -32,9 +32,8 @@ fn stiff(c: &mut Criterion) {
                     b.iter_batched(
                         || compile_file(path, &[], &registry).unwrap(),
                         |mut model| {
-                            let mut options = model.options.clone();
-                            options.solver = solver;
-                            simulate_with(&mut model, &options, &mut NullRecorder, None).unwrap()
+                            model.options.solver = solver;
+                            simulate_with(&mut model, &mut NullRecorder, None).unwrap()
                         },
                         criterion::BatchSize::SmallInput,
                     )

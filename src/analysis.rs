@@ -975,9 +975,8 @@ fn step_response(
     let compiled = crate::load(&tmp, &[]);
     let _ = std::fs::remove_file(&tmp);
     let mut model = compiled.map_err(|e| format!("--step: the generated model: {e}"))?;
-    let options = model.options.clone();
     if is_csv(path) {
-        let csv = crate::plot::run_to_memory(&mut model, &options, None, None)?.0;
+        let csv = crate::plot::run_to_memory(&mut model, None, None)?.0;
         let mut text = String::from("t");
         for name in &ss.outputs {
             text.push(',');
@@ -993,7 +992,7 @@ fn step_response(
         }
         return emit(Some(path), &text);
     }
-    let (data, _) = crate::plot::run_to_memory(&mut model, &options, None, None)?;
+    let (data, _) = crate::plot::run_to_memory(&mut model, None, None)?;
     let title = model.name.clone();
     let svg = crate::plot::render_svg(
         file,

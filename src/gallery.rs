@@ -170,13 +170,8 @@ pub fn command(args: &GalleryArgs) -> Result<(), String> {
         let line = command_line(&file, &sets, r.family, &svg);
         eprintln!("{line}");
         index.push_str(&format!("- [{0}.svg]({0}.svg): `{line}`\n", r.name));
-        let configure = |model: &blocksim_engine::compile::Model| {
-            let options = model.options.clone();
-            options
-                .validate()
-                .map_err(|(option, message)| format!("{}: {option}: {message}", file.display()))?;
-            Ok(options)
-        };
+        // The file's options, checked when it was compiled.
+        let configure = |model: &blocksim_engine::compile::Model| Ok(model.options.clone());
         crate::plot::run_family(
             &file,
             &sets,
@@ -188,6 +183,7 @@ pub fn command(args: &GalleryArgs) -> Result<(), String> {
             },
             &|sets| crate::load(&file, sets),
             &configure,
+            None,
             None,
         )
         .map_err(|e| format!("{}: {e}", r.name))?;

@@ -10,7 +10,6 @@ use clap::{Args, Parser, Subcommand};
 
 use blocksim::registry;
 use blocksim_engine::compile::{compile_from, Model};
-use blocksim_engine::options::SolverKind;
 use blocksim_engine::record::CsvRecorder;
 use blocksim_engine::sim;
 
@@ -273,8 +272,15 @@ fn run(args: RunArgs) -> Result<(), String> {
             started: false,
             status: None,
         };
-        // Pace at sample hits when the diagram has any; every step otherwise.
-        hook.pace_each_step = load(&args.set)
+        // Compiled here, before any run: the sample hits decide the pacing (at sample hits
+        // when the diagram has any, every step otherwise), and the load registers the
+        // diagram's files. A single run is this model (one compile); a family compiles once
+        // per value in run_family. A load error is reported where run_family would report it.
+        let compile_started = std::time::Instant::now();
+        let loaded = load(&args.set);
+        let compile = compile_started.elapsed();
+        hook.pace_each_step = loaded
+            .as_ref()
             .map(|m| m.discrete.is_empty())
             .unwrap_or(true);
         // That load registered the diagram's files: refuse an output over one before any run.
@@ -284,6 +290,10 @@ fn run(args: RunArgs) -> Result<(), String> {
         for path in out.into_iter().chain(plot) {
             output::check_not_an_input(path)?;
         }
+        let first = match args.family {
+            Some(_) => None,
+            None => Some(loaded.map(|model| (model, compile))),
+        };
         let targets = plot::Targets {
             out,
             plot,
@@ -296,6 +306,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             targets,
             &load,
             &configure,
+            first,
             Some(&mut hook),
         );
         if let Some(report) = hook.report() {
@@ -313,7 +324,7 @@ fn run(args: RunArgs) -> Result<(), String> {
     let mut model = load(&args.set)?;
     let compile_time = compile_started.elapsed();
     rig.warn_if_unused();
-    let options = run_options(&model, &args)?;
+    model.options = run_options(&model, &args)?;
     if model.record.is_empty() {
         blocksim_hw::console::line(&format!(
             "warning: {}: nothing to record (add a `record:` list)",
@@ -361,11 +372,10 @@ fn run(args: RunArgs) -> Result<(), String> {
                 a: recorder,
                 b: feed,
             };
-            return sim::simulate_with(&mut model, &options, &mut tee, Some(&mut hook))
+            return sim::simulate_with(&mut model, &mut tee, Some(&mut hook))
                 .map_err(|e| e.to_string());
         }
-        sim::simulate_with(&mut model, &options, recorder, Some(&mut hook))
-            .map_err(|e| e.to_string())
+        sim::simulate_with(&mut model, recorder, Some(&mut hook)).map_err(|e| e.to_string())
     };
     let stats = match &args.out {
         None => simulate(&mut CsvRecorder::new(io::BufWriter::new(stdout::Stdout))),
@@ -430,45 +440,26 @@ fn print_stats(
     ));
 }
 
-/// The run options: the file's, overridden by the command line.
+/// The run options: the file's, overridden by the command line and checked as a whole
+/// (`SimOptions::with_overrides`, the one check of overrides).
 fn run_options(
     model: &Model,
     args: &RunArgs,
 ) -> Result<blocksim_engine::options::SimOptions, String> {
-    let mut options = model.options.clone();
-    if let Some(stop) = args.stop {
-        options.stop = stop;
-    }
-    if let Some(name) = &args.solver {
-        options.solver = SolverKind::parse(name).ok_or_else(|| {
-            format!(
-                "--solver {name}: unknown solver; valid: {}",
-                SolverKind::NAMES.join(", ")
-            )
-        })?;
-    }
-    if let Some(v) = args.rtol {
-        options.rtol = v;
-    }
-    if let Some(v) = args.atol {
-        options.atol = v;
-    }
-    if let Some(v) = args.step {
-        options.step = Some(v);
-    }
-    if let Some(v) = args.output_step {
-        options.output_step = Some(v);
-    }
-    if let Some(v) = args.max_rows {
-        options.max_rows = v.max(1);
-    }
-    if let Some(v) = args.max_steps {
-        options.max_steps = v.max(1);
-    }
-    options
-        .validate()
-        .map_err(|(option, message)| format!("--{}: {message}", option.replace('_', "-")))?;
-    Ok(options)
+    let overrides = blocksim_engine::options::OptionOverrides {
+        stop: args.stop,
+        solver: args.solver.clone(),
+        rtol: args.rtol,
+        atol: args.atol,
+        step: args.step,
+        output_step: args.output_step,
+        max_rows: args.max_rows,
+        max_steps: args.max_steps,
+    };
+    model
+        .options
+        .with_overrides(&overrides)
+        .map_err(|e| e.flag_message())
 }
 
 fn check(file: &Path, set: &[String]) -> Result<(), String> {

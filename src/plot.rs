@@ -100,24 +100,23 @@ impl Recorder for Tee<'_> {
     }
 }
 
-/// Run `model` once, keeping the rows in memory and, if `csv` is given, writing them there too
-/// (atomically).
+/// Run `model` once with its options, keeping the rows in memory and, if `csv` is given,
+/// writing them there too (atomically).
 pub fn run_to_memory(
     model: &mut Model,
-    options: &SimOptions,
     csv: Option<&Path>,
     hook: Option<&mut dyn sim::RunHook>,
 ) -> Result<(MemoryRecorder, sim::RunStats), String> {
     let mut memory = MemoryRecorder::new();
     let stats = match csv {
-        None => sim::simulate_with(model, options, &mut memory, hook).map_err(|e| e.to_string())?,
+        None => sim::simulate_with(model, &mut memory, hook).map_err(|e| e.to_string())?,
         Some(path) => output::write_atomically(path, |file| {
             let mut csv = CsvRecorder::new(io::BufWriter::new(file));
             let mut tee = Tee {
                 a: &mut csv,
                 b: &mut memory,
             };
-            sim::simulate_with(model, options, &mut tee, hook).map_err(|e| e.to_string())
+            sim::simulate_with(model, &mut tee, hook).map_err(|e| e.to_string())
         })?,
     };
     Ok((memory, stats))
@@ -472,7 +471,11 @@ pub struct RunReport {
 /// `blocksim run FILE [--family NAME=v1,...] [--plot out.svg|png|pdf] [--out base.csv]`: run
 /// once per family value (or once), write one CSV per run when `--out` is given, and the plot
 /// when `--plot` is given. `configure` turns a compiled model into its run options (the
-/// command line's `--stop`, `--solver`, ...). Returns what each run cost.
+/// command line's `--stop`, `--solver`, ...). `first` is the first run's model with its
+/// compile time (or the error compiling it) when the caller compiled it already (a single
+/// run: `run --plot` compiles once), else every run's model comes from `load`. Returns what
+/// each run cost.
+#[allow(clippy::too_many_arguments)]
 pub fn run_family(
     file: &Path,
     sets: &[String],
@@ -480,6 +483,7 @@ pub fn run_family(
     targets: Targets<'_>,
     load: &dyn Fn(&[String]) -> Result<Model, String>,
     configure: &dyn Fn(&Model) -> Result<SimOptions, String>,
+    mut first: Option<Result<(Model, std::time::Duration), String>>,
     mut hook: Option<&mut dyn sim::RunHook>,
 ) -> Result<Vec<RunReport>, String> {
     let Targets {
@@ -514,10 +518,15 @@ pub fn run_family(
             }
             _ => None,
         };
-        let compile_started = std::time::Instant::now();
-        let mut model = load(&sets)?;
-        let compile = compile_started.elapsed();
-        let options = configure(&model)?;
+        let (mut model, compile) = match first.take() {
+            Some(compiled) => compiled?,
+            None => {
+                let compile_started = std::time::Instant::now();
+                let model = load(&sets)?;
+                (model, compile_started.elapsed())
+            }
+        };
+        model.options = configure(&model)?;
         if model.record.is_empty() {
             return Err(format!(
                 "{}: nothing to record (add a `record:` list)",
@@ -541,7 +550,6 @@ pub fn run_family(
         let run_started = std::time::Instant::now();
         let (data, stats) = run_to_memory(
             &mut model,
-            &options,
             csv.as_deref(),
             match hook.as_mut() {
                 Some(h) => Some(&mut **h),

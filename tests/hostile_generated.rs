@@ -347,7 +347,8 @@ fn exercise(path: &Path, registry: &Registry) {
     if let (Some(min), Some(max)) = (options.min_step, options.max_step) {
         options.max_step = Some(max.max(min));
     }
-    if let Err(e) = simulate_with(&mut model, &options, &mut NullRecorder, None) {
+    model.options = options;
+    if let Err(e) = simulate_with(&mut model, &mut NullRecorder, None) {
         assert!(!e.to_string().is_empty());
     }
 }
@@ -445,7 +446,8 @@ fn delay_history_stays_bounded_over_long_horizons() {
         options.stop = stop;
         options.max_step = Some(0.05);
         let mut rec = CountingRecorder(0);
-        let stats = simulate_with(&mut model, &options, &mut rec, None).unwrap();
+        model.options = options;
+        let stats = simulate_with(&mut model, &mut rec, None).unwrap();
         assert!(rec.0 as f64 >= stop / 0.05, "{} rows over {stop} s", rec.0);
         segments.push(stats.max_history_segments);
     }

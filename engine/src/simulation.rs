@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::compile::options::SimOptions;
+use crate::compile::options::{OptionOverrides, SimOptions};
 use crate::compile::{self, Model, STRING_DIAGRAM};
 use crate::error::Result;
 use crate::linear::{self, Linearization};
@@ -79,32 +79,34 @@ impl Simulation {
 
     /// Run from the start to the diagram's `stop`, keeping the recorded rows.
     pub fn run(&mut self) -> Result<&MemoryRecorder> {
-        let stop = self.model.options.stop;
-        self.run_until(stop)
+        self.run_with(&OptionOverrides::default(), None)
     }
 
     /// Run from the start to `t` (instead of `stop`), keeping the recorded rows. Each run
     /// starts again from the start time with every block as built: a run is not resumed.
     pub fn run_until(&mut self, t: f64) -> Result<&MemoryRecorder> {
-        let mut options = self.model.options.clone();
-        options.stop = t;
-        self.run_with(&options, None)
+        let until = OptionOverrides {
+            stop: Some(t),
+            ..Default::default()
+        };
+        self.run_with(&until, None)
     }
 
-    /// Run with `options` instead of the diagram's (start from [`Simulation::options`] and
-    /// change what the command line's `--stop`, `--rtol`, `--solver`, ... would), calling
-    /// `hook` after every accepted step and at every sample hit: a host's way to stop a long
-    /// run (an error from the hook ends it as [`crate::Error::Stopped`]). The hook observes
-    /// only: the rows are the same bit for bit with or without one.
+    /// Run with the diagram's options changed by `overrides` for this run only (what the
+    /// command line's `--stop`, `--rtol`, `--solver`, ... change; checked as a whole by
+    /// [`SimOptions::with_overrides`]), calling `hook` after every accepted step and at every
+    /// sample hit: a host's way to stop a long run (an error from the hook ends it as
+    /// [`crate::Error::Stopped`]). The hook observes only: the rows are the same bit for bit
+    /// with or without one.
     pub fn run_with(
         &mut self,
-        options: &SimOptions,
+        overrides: &OptionOverrides,
         hook: Option<&mut dyn RunHook>,
     ) -> Result<&MemoryRecorder> {
         self.recording = MemoryRecorder::new();
         self.last_signals.clear();
         let (stats, end) =
-            sim::simulate_recording(&mut self.model, options, &mut self.recording, hook)?;
+            sim::simulate_recording(&mut self.model, overrides, &mut self.recording, hook)?;
         self.stats = stats;
         self.last_signals = end.signals;
         Ok(&self.recording)

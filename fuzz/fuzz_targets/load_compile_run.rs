@@ -70,7 +70,8 @@ fuzz_target!(|data: &[u8]| {
             options.max_step = Some(max.max(min));
         }
     }
-    if let Err(e) = simulate_with(&mut model, &options, &mut NullRecorder, None) {
+    model.options = options;
+    if let Err(e) = simulate_with(&mut model, &mut NullRecorder, None) {
         let _ = e.to_string();
     }
 });

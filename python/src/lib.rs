@@ -34,7 +34,7 @@ use blocksim_engine::block::BlockError;
 use blocksim_engine::error::{printable, Location};
 use blocksim_engine::freq::{self, Complex, Crossing, Peak};
 use blocksim_engine::linear::{InputPoint, LinearError};
-use blocksim_engine::options::SolverKind;
+use blocksim_engine::options::OptionOverrides;
 use blocksim_engine::sim::RunHook;
 use blocksim_engine::{DiagramSource, Error, FileSystem, MemorySource, Simulation};
 
@@ -415,45 +415,27 @@ impl Core {
         max_steps: Option<u64>,
         max_rows: Option<u64>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        // The command line's `run` options, applied as src/main.rs applies them.
-        let mut options = self.sim()?.options().clone();
-        if let Some(v) = stop {
-            options.stop = v;
-        }
-        if let Some(name) = &solver {
-            options.solver = SolverKind::parse(name).ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "solver={name:?}: unknown solver; valid: {}",
-                    SolverKind::NAMES.join(", ")
-                ))
-            })?;
-        }
-        if let Some(v) = rtol {
-            options.rtol = v;
-        }
-        if let Some(v) = atol {
-            options.atol = v;
-        }
-        if let Some(v) = step {
-            options.step = Some(v);
-        }
-        if let Some(v) = output_step {
-            options.output_step = Some(v);
-        }
-        if let Some(v) = max_rows {
-            options.max_rows = v.max(1);
-        }
-        if let Some(v) = max_steps {
-            options.max_steps = v.max(1);
-        }
-        options
-            .validate()
-            .map_err(|(option, message)| PyValueError::new_err(format!("{option}: {message}")))?;
+        // The command line's `run` options, applied and checked as src/main.rs does.
+        let overrides = OptionOverrides {
+            stop,
+            solver,
+            rtol,
+            atol,
+            step,
+            output_step,
+            max_rows,
+            max_steps,
+        };
+        // Refused here as a ValueError with the keyword's name; the run applies them again.
+        self.sim()?
+            .options()
+            .with_overrides(&overrides)
+            .map_err(|e| PyValueError::new_err(e.keyword_message()))?;
         let cell = &self.sim;
         let (result, raised) = detached(py, move || {
             let mut sim = cell.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
             let mut poll = SignalPoll::new();
-            let result = sim.run_with(&options, Some(&mut poll)).map(|_| ());
+            let result = sim.run_with(&overrides, Some(&mut poll)).map(|_| ());
             (result, poll.raised)
         })?;
         if let Some(e) = raised {
@@ -838,9 +820,8 @@ fn run_point(
     let fail = |message: String| (vec![None; specs.len()], Some(one_line(&message)));
     let result = catch_unwind(AssertUnwindSafe(|| -> Result<_, String> {
         let mut sim = origin.simulation(overrides).map_err(|e| e.to_string())?;
-        let options = sim.options().clone();
         let rec = sim
-            .run_with(&options, Some(&mut StopFlag(stop)))
+            .run_with(&OptionOverrides::default(), Some(&mut StopFlag(stop)))
             .map_err(|e| e.to_string())?;
         let columns: Vec<(&str, &[f64])> = rec
             .names

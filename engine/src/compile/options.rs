@@ -341,11 +341,203 @@ impl SimOptions {
     }
 }
 
+/// Changes to a model's options from outside its file: the command line's `run` flags
+/// (`--stop`, `--solver`, `--rtol`, `--atol`, `--step`, `--output-step`, `--max-rows`,
+/// `--max-steps`) and the Python `run` keywords of the same names. A field left `None` keeps
+/// the file's value. [`SimOptions::with_overrides`] applies them and checks the result with
+/// [`SimOptions::validate`], the check the file's own options went through.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OptionOverrides {
+    pub stop: Option<f64>,
+    /// A solver's name, one of [`SolverKind::NAMES`].
+    pub solver: Option<String>,
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
+    pub step: Option<f64>,
+    pub output_step: Option<f64>,
+    /// The row budget; 0 counts as 1.
+    pub max_rows: Option<u64>,
+    /// The step budget; 0 counts as 1.
+    pub max_steps: Option<u64>,
+}
+
+/// Why [`SimOptions::with_overrides`] refused the overrides.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OverrideError {
+    /// The solver override names no solver.
+    UnknownSolver(String),
+    /// The options with the overrides fail [`SimOptions::validate`]: the option at fault (its
+    /// name in `simulation:`) and why.
+    Invalid {
+        option: &'static str,
+        message: String,
+    },
+}
+
+impl OverrideError {
+    /// As the engine's error, located in the diagram `file` (the options of a run that a
+    /// host changed: no line of the file is at fault).
+    pub fn at(self, file: &std::path::Path) -> Error {
+        let at = Location::new(file, None);
+        match self {
+            OverrideError::UnknownSolver(name) => Error::Option {
+                at,
+                option: "solver".into(),
+                message: format!(
+                    "unknown solver `{name}`{}; valid: {}",
+                    did_you_mean(&name, SolverKind::NAMES),
+                    SolverKind::NAMES.join(", ")
+                ),
+            },
+            OverrideError::Invalid { option, message } => Error::Option {
+                at,
+                option: option.to_string(),
+                message,
+            },
+        }
+    }
+
+    /// Worded for the command line, the option as its flag: `--max-steps: must be at least 1`,
+    /// `--solver NAME: unknown solver; valid: ...`.
+    pub fn flag_message(&self) -> String {
+        match self {
+            OverrideError::UnknownSolver(name) => format!(
+                "--solver {name}: unknown solver; valid: {}",
+                SolverKind::NAMES.join(", ")
+            ),
+            OverrideError::Invalid { option, message } => {
+                format!("--{}: {message}", option.replace('_', "-"))
+            }
+        }
+    }
+
+    /// Worded for a keyword argument: `max_steps: must be at least 1`,
+    /// `solver="NAME": unknown solver; valid: ...`.
+    pub fn keyword_message(&self) -> String {
+        match self {
+            OverrideError::UnknownSolver(name) => format!(
+                "solver={name:?}: unknown solver; valid: {}",
+                SolverKind::NAMES.join(", ")
+            ),
+            OverrideError::Invalid { option, message } => format!("{option}: {message}"),
+        }
+    }
+}
+
+impl SimOptions {
+    /// These options with `overrides` applied, checked as a whole ([`SimOptions::validate`]):
+    /// an override may make another option invalid (`--solver rk4` without a `step`).
+    pub fn with_overrides(
+        &self,
+        overrides: &OptionOverrides,
+    ) -> std::result::Result<SimOptions, OverrideError> {
+        let mut options = self.clone();
+        if let Some(stop) = overrides.stop {
+            options.stop = stop;
+        }
+        if let Some(name) = &overrides.solver {
+            options.solver = SolverKind::parse(name)
+                .ok_or_else(|| OverrideError::UnknownSolver(name.clone()))?;
+        }
+        if let Some(v) = overrides.rtol {
+            options.rtol = v;
+        }
+        if let Some(v) = overrides.atol {
+            options.atol = v;
+        }
+        if let Some(v) = overrides.step {
+            options.step = Some(v);
+        }
+        if let Some(v) = overrides.output_step {
+            options.output_step = Some(v);
+        }
+        if let Some(v) = overrides.max_rows {
+            options.max_rows = v.max(1);
+        }
+        if let Some(v) = overrides.max_steps {
+            options.max_steps = v.max(1);
+        }
+        options
+            .validate()
+            .map_err(|(option, message)| OverrideError::Invalid { option, message })?;
+        Ok(options)
+    }
+}
+
 /// A step or row count for messages: exact up to 10^15, else in e-notation.
 fn show_count(n: f64) -> String {
     if n < 1e15 {
         format!("{n:.0}")
     } else {
         format!("{n:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_are_applied_then_checked_as_a_whole() {
+        let file = SimOptions::default();
+        let faster = OptionOverrides {
+            stop: Some(2.0),
+            rtol: Some(1e-8),
+            max_steps: Some(1000),
+            ..Default::default()
+        };
+        let options = file.with_overrides(&faster).unwrap();
+        assert_eq!((options.stop, options.rtol), (2.0, 1e-8));
+        assert_eq!(options.max_steps, 1000);
+        assert_eq!(options.atol, file.atol);
+
+        // A budget of 0 counts as 1, and one step cannot cover [0, 2] at max_step 2/50.
+        let one_step = OptionOverrides {
+            max_steps: Some(0),
+            ..faster.clone()
+        };
+        assert_eq!(
+            file.with_overrides(&one_step).unwrap_err().flag_message(),
+            "--max-step: max_step = 0.04 limits every step, so [0, 2] takes at least 50 steps, more than the step budget max_steps = 1; raise `max_steps` in `simulation:` (or --max-steps) if that many are meant"
+        );
+
+        // rk4 is fixed-step: the file gives no `step`, so the override alone is refused.
+        let rk4 = OptionOverrides {
+            solver: Some("rk4".into()),
+            ..Default::default()
+        };
+        let e = file.with_overrides(&rk4).unwrap_err();
+        assert_eq!(
+            e.flag_message(),
+            "--step: solver `rk4` is fixed-step: give `step`"
+        );
+        assert_eq!(
+            e.keyword_message(),
+            "step: solver `rk4` is fixed-step: give `step`"
+        );
+
+        let unknown = OptionOverrides {
+            solver: Some("rk45".into()),
+            ..Default::default()
+        };
+        let e = file.with_overrides(&unknown).unwrap_err();
+        let valid = SolverKind::NAMES.join(", ");
+        assert_eq!(
+            e.flag_message(),
+            format!("--solver rk45: unknown solver; valid: {valid}")
+        );
+        assert_eq!(
+            e.keyword_message(),
+            format!("solver=\"rk45\": unknown solver; valid: {valid}")
+        );
+
+        let bad = OptionOverrides {
+            output_step: Some(-1.0),
+            ..Default::default()
+        };
+        assert_eq!(
+            file.with_overrides(&bad).unwrap_err().flag_message(),
+            "--output-step: must be a positive finite number, got -1"
+        );
     }
 }

@@ -41,7 +41,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use crate::block::BlockError;
-use crate::compile::options::{SimOptions, SolverKind};
+use crate::compile::options::{OptionOverrides, SimOptions, SolverKind};
 use crate::compile::Model;
 use crate::error::{Error, Result};
 use crate::run::auto::Auto;
@@ -179,20 +179,20 @@ impl Ord for Time {
     }
 }
 
-/// Run a compiled model with its own options.
+/// Run a compiled model with its options ([`Model::options`]).
 pub fn simulate(model: &mut Model, recorder: &mut dyn Recorder) -> Result<RunStats> {
-    let options = model.options.clone();
-    simulate_with(model, &options, recorder, None)
+    simulate_with(model, recorder, None)
 }
 
-/// Run a compiled model with the given options and an optional sample-hit hook.
+/// Run a compiled model with its options ([`Model::options`]: change them there, e.g. with
+/// [`SimOptions::with_overrides`]) and an optional hook.
 pub fn simulate_with(
     model: &mut Model,
-    options: &SimOptions,
     recorder: &mut dyn Recorder,
     hook: Option<&mut dyn RunHook>,
 ) -> Result<RunStats> {
-    simulate_inner(model, options, recorder, hook).map(|(stats, _)| stats)
+    let no_overrides = OptionOverrides::default();
+    simulate_inner(model, &no_overrides, recorder, hook).map(|(stats, _)| stats)
 }
 
 /// The state of a run where it stopped: what linear analysis linearizes about.
@@ -209,41 +209,44 @@ pub struct OperatingPoint {
 /// blocks keep the modes they are in at `t_end`, so a linearization that follows sees the
 /// slopes of those modes.
 pub fn simulate_until(model: &mut Model, t_end: f64) -> Result<OperatingPoint> {
-    let mut options = model.options.clone();
-    options.stop = t_end;
+    let until = OptionOverrides {
+        stop: Some(t_end),
+        ..Default::default()
+    };
     let mut recorder = crate::run::record::NullRecorder;
-    simulate_inner(model, &options, &mut recorder, None).map(|(_, op)| op)
+    simulate_inner(model, &until, &mut recorder, None).map(|(_, op)| op)
 }
 
-/// Run to `options.stop` into `recorder` and return where the run ended too.
+/// Run with the model's options and `overrides` into `recorder`, and return where the run
+/// ended too.
 pub(crate) fn simulate_recording(
     model: &mut Model,
-    options: &SimOptions,
+    overrides: &OptionOverrides,
     recorder: &mut dyn Recorder,
     hook: Option<&mut dyn RunHook>,
 ) -> Result<(RunStats, OperatingPoint)> {
-    simulate_inner(model, options, recorder, hook)
+    simulate_inner(model, overrides, recorder, hook)
 }
 
+/// The run: the model's options with `overrides`, checked as a whole
+/// ([`SimOptions::with_overrides`]: options changed in the model since it was compiled are
+/// checked here, by the same routine).
 fn simulate_inner(
     model: &mut Model,
-    options: &SimOptions,
+    overrides: &OptionOverrides,
     recorder: &mut dyn Recorder,
     hook: Option<&mut dyn RunHook>,
 ) -> Result<(RunStats, OperatingPoint)> {
-    options
-        .validate()
-        .map_err(|(option, message)| Error::Option {
-            at: crate::error::Location::new(&model.file, None),
-            option: option.to_string(),
-            message,
-        })?;
-    model.check_budgets(options)?;
+    let options = model
+        .options
+        .with_overrides(overrides)
+        .map_err(|e| e.at(&model.file))?;
+    model.check_budgets(&options)?;
     // A compiled model may run again: every run starts from the blocks as built.
     for block in &mut model.blocks {
         block.reset();
     }
-    let mut run = Run::new(model, options.clone(), hook);
+    let mut run = Run::new(model, options, hook);
     let result = run.run(recorder);
     // Every block gets its `finish`, whatever happened (the hardware block's safe state).
     let mut finish_error = None;
