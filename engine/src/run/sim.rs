@@ -28,6 +28,12 @@
 //! followed to `stop` while the queue stays the size of one delay span's worth of jumps.
 //! `stop` absorbs every landing within its window.
 //!
+//! The step itself is `step.rs` beside this file: `Run::integrate` and one function per phase
+//! (choose the step, the trial, its error norm, a rejection, the event and the step to it, the
+//! grid rows, the accept, the step's end, the next step size); `events.rs` finds and locates a
+//! zero crossing within a trial. This file sets a run up and owns the landing queue and the
+//! time points.
+//!
 //! Nothing in the loop allocates once the buffers are sized (the delay histories and the
 //! queue grow to their working size and stay there) and nothing looks up a name.
 
@@ -35,7 +41,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use crate::block::BlockError;
-use crate::compile::options::{SimOptions, SolverKind};
+use crate::compile::options::{OptionOverrides, SimOptions, SolverKind};
 use crate::compile::Model;
 use crate::error::{Error, Result};
 use crate::run::auto::Auto;
@@ -47,6 +53,9 @@ use crate::run::rates::RateWork;
 use crate::run::record::Recorder;
 use crate::run::rosenbrock::Rodas4;
 use crate::run::solver::{Dopri5, FixedStep, JacobianRef, LinearAlgebra, Problem, Stepper};
+
+mod events;
+mod step;
 
 /// How many mode sweeps may follow one another at one time before the modes count as chattering.
 pub(crate) const MAX_MODE_SWEEPS: usize = 32;
@@ -174,20 +183,20 @@ impl Ord for Time {
     }
 }
 
-/// Run a compiled model with its own options.
+/// Run a compiled model with its options ([`Model::options`]).
 pub fn simulate(model: &mut Model, recorder: &mut dyn Recorder) -> Result<RunStats> {
-    let options = model.options.clone();
-    simulate_with(model, &options, recorder, None)
+    simulate_with(model, recorder, None)
 }
 
-/// Run a compiled model with the given options and an optional sample-hit hook.
+/// Run a compiled model with its options ([`Model::options`]: change them there, e.g. with
+/// [`SimOptions::with_overrides`]) and an optional hook.
 pub fn simulate_with(
     model: &mut Model,
-    options: &SimOptions,
     recorder: &mut dyn Recorder,
     hook: Option<&mut dyn RunHook>,
 ) -> Result<RunStats> {
-    simulate_inner(model, options, recorder, hook).map(|(stats, _)| stats)
+    let no_overrides = OptionOverrides::default();
+    simulate_inner(model, &no_overrides, recorder, hook).map(|(stats, _)| stats)
 }
 
 /// The state of a run where it stopped: what linear analysis linearizes about.
@@ -204,41 +213,44 @@ pub struct OperatingPoint {
 /// blocks keep the modes they are in at `t_end`, so a linearization that follows sees the
 /// slopes of those modes.
 pub fn simulate_until(model: &mut Model, t_end: f64) -> Result<OperatingPoint> {
-    let mut options = model.options.clone();
-    options.stop = t_end;
+    let until = OptionOverrides {
+        stop: Some(t_end),
+        ..Default::default()
+    };
     let mut recorder = crate::run::record::NullRecorder;
-    simulate_inner(model, &options, &mut recorder, None).map(|(_, op)| op)
+    simulate_inner(model, &until, &mut recorder, None).map(|(_, op)| op)
 }
 
-/// Run to `options.stop` into `recorder` and return where the run ended too.
+/// Run with the model's options and `overrides` into `recorder`, and return where the run
+/// ended too.
 pub(crate) fn simulate_recording(
     model: &mut Model,
-    options: &SimOptions,
+    overrides: &OptionOverrides,
     recorder: &mut dyn Recorder,
     hook: Option<&mut dyn RunHook>,
 ) -> Result<(RunStats, OperatingPoint)> {
-    simulate_inner(model, options, recorder, hook)
+    simulate_inner(model, overrides, recorder, hook)
 }
 
+/// The run: the model's options with `overrides`, checked as a whole
+/// ([`SimOptions::with_overrides`]: options changed in the model since it was compiled are
+/// checked here, by the same routine).
 fn simulate_inner(
     model: &mut Model,
-    options: &SimOptions,
+    overrides: &OptionOverrides,
     recorder: &mut dyn Recorder,
     hook: Option<&mut dyn RunHook>,
 ) -> Result<(RunStats, OperatingPoint)> {
-    options
-        .validate()
-        .map_err(|(option, message)| Error::Option {
-            at: crate::error::Location::new(&model.file, None),
-            option: option.to_string(),
-            message,
-        })?;
-    model.check_budgets(options)?;
+    let options = model
+        .options
+        .with_overrides(overrides)
+        .map_err(|e| e.at(&model.file))?;
+    model.check_budgets(&options)?;
     // A compiled model may run again: every run starts from the blocks as built.
     for block in &mut model.blocks {
         block.reset();
     }
-    let mut run = Run::new(model, options.clone(), hook);
+    let mut run = Run::new(model, options, hook);
     let result = run.run(recorder);
     // Every block gets its `finish`, whatever happened (the hardware block's safe state).
     let mut finish_error = None;
@@ -973,404 +985,6 @@ impl<'m, 'h> Run<'m, 'h> {
                 self.delay_points[d][i] = self.sys.signals[info.input];
             }
         }
-    }
-
-    fn integrate(&mut self, stepper: &mut dyn Stepper, recorder: &mut dyn Recorder) -> Result<()> {
-        let n = self.x.len();
-        let nz = self.z0.len();
-        let nd = self.sys.model.delays.len();
-        let rtol = self.opts.rtol;
-        let atol = self.opts.atol;
-        let adaptive = stepper.adaptive();
-        let min_step = self.opts.min_step.unwrap_or(0.0);
-        let mut h = if adaptive {
-            self.opts
-                .initial_step
-                .unwrap_or_else(|| self.initial_step(stepper))
-        } else {
-            self.opts.step.unwrap_or(self.max_step)
-        };
-        let fixed_h = h;
-        let mut stalled = 0usize;
-        let mut last_reject = false;
-        self.capture_delay_start();
-
-        while self.t < self.opts.stop {
-            let t = self.t;
-            let landing_at = self.next_landing();
-            let mut hh = h.min(self.max_step);
-            if !adaptive {
-                hh = fixed_h.min(self.max_step);
-            }
-            let dist = landing_at - t;
-            let landing = dist <= hh * 1.01 && dist <= self.max_step;
-            if landing {
-                hh = dist;
-            } else if adaptive && dist < 2.0 * hh {
-                hh = 0.5 * dist;
-            }
-            let t1 = if landing { landing_at } else { t + hh };
-            let mut h_step = t1 - t;
-            if h_step <= 0.0 {
-                return Err(Error::Numerical {
-                    t,
-                    block: self
-                        .sys
-                        .model
-                        .info
-                        .first()
-                        .map(|i| i.path.clone())
-                        .unwrap_or_default(),
-                    message: "time cannot advance (step below the resolution of f64 at this time)"
-                        .into(),
-                });
-            }
-
-            let budget = self.opts.max_steps;
-            if (self.stats.accepted_steps + self.stats.rejected_steps) as u64 >= budget {
-                return Err(Error::Stopped {
-                    t,
-                    message: format!("the step budget max_steps = {budget} is spent (raise `max_steps` in `simulation:` or with --max-steps, or loosen rtol/atol)"),
-                });
-            }
-            let x0 = std::mem::take(&mut self.x);
-            let mut x1 = std::mem::take(&mut self.x1);
-            stepper.step(&mut self.sys, t, h_step, &x0, &mut x1);
-            self.x = x0;
-            self.x1 = x1;
-
-            // Error norm over the states (RMS, as Hairer) and the delay histories.
-            let mut err = 0.0;
-            let mut worst = (0.0, usize::MAX);
-            if adaptive {
-                let mut sum = 0.0;
-                for (i, e) in stepper.error().iter().enumerate() {
-                    let sc = atol + rtol * self.x[i].abs().max(self.x1[i].abs());
-                    let r = e / sc;
-                    if r * r > worst.0 || r.is_nan() {
-                        worst = (r * r, i);
-                    }
-                    sum += r * r;
-                }
-                err = sum;
-            }
-            if nd > 0 {
-                self.signals_end.copy_from_slice(&self.sys.signals);
-                for (d, info) in self.sys.model.delays.iter().enumerate() {
-                    self.delay_points[d][SEGMENT_POINTS - 1] = self.sys.signals[info.input];
-                }
-                self.fill_delay_points(stepper, t, h_step, 1.0);
-                self.sys.signals.copy_from_slice(&self.signals_end);
-                if adaptive {
-                    for d in 0..nd {
-                        let p = &self.delay_points[d];
-                        // Relative to the largest magnitude the delayed signal has had so far
-                        // (as Simulink's automatic tolerance does): a signal that is an exact
-                        // cancellation near zero carries rounding noise that no step size
-                        // removes, and a purely local scale would chase it forever.
-                        let scale = p.iter().fold(self.delay_peak[d], |m, v| m.max(v.abs()));
-                        let r = interpolation_error(p) / (atol + rtol * scale);
-                        if r * r > worst.0 || r.is_nan() {
-                            worst = (r * r, n + d);
-                        }
-                        err += r * r;
-                    }
-                }
-            }
-            let err = if adaptive {
-                (err / (n + nd).max(1) as f64).sqrt()
-            } else {
-                0.0
-            };
-
-            if !err.is_finite() {
-                // Find the culprit from the trial end's signals and states.
-                let x1 = std::mem::take(&mut self.x1);
-                let xsave = std::mem::replace(&mut self.x, x1);
-                let diagnosis = self.check_finite(t1);
-                self.x1 = std::mem::replace(&mut self.x, xsave);
-                diagnosis?;
-                return Err(Error::Numerical {
-                    t,
-                    block: self.worst_block(worst.1),
-                    message: "the error estimate is not finite".into(),
-                });
-            }
-
-            if adaptive && err > 1.0 {
-                self.stats.rejected_steps += 1;
-                let fac = (0.9 * err.powf(-1.0 / stepper.order() as f64)).clamp(0.2, 1.0);
-                h = h_step * fac;
-                last_reject = true;
-                let floor = min_step.max(16.0 * f64::EPSILON * t.abs().max(1.0));
-                if h < floor {
-                    return Err(Error::Numerical {
-                        t,
-                        block: self.worst_block(worst.1),
-                        message: format!(
-                            "step size {h:.3e} is below {} {floor:.3e}; the error is largest in this block (a discontinuity the solver cannot see, or a stiff or diverging system; for a stiff one, `solver: rodas4`)",
-                            if min_step > 0.0 { "min_step" } else { "the resolution of f64 at this time," }
-                        ),
-                    });
-                }
-                continue;
-            }
-
-            // Zero crossings at the trial end and at its interior points: the first sign
-            // change is located.
-            let mut theta_end = 1.0;
-            let mut event = false;
-            if nz > 0 {
-                let x1 = std::mem::take(&mut self.x1);
-                let mut z1 = std::mem::take(&mut self.z1);
-                self.sys.zero_crossings(t1, &x1, &mut z1);
-                self.x1 = x1;
-                self.z1 = z1;
-                self.signals_end.copy_from_slice(&self.sys.signals);
-                let bracket = self.scan_crossings(stepper, t, h_step);
-                self.sys.signals.copy_from_slice(&self.signals_end);
-                if let Some((lo, hi)) = bracket {
-                    theta_end = self.locate(stepper, t, h_step, lo, hi)?;
-                    event = true;
-                }
-            }
-
-            let t_end = if event {
-                (t + theta_end * h_step).max(next_up(t))
-            } else {
-                t1
-            };
-            if event {
-                // A real step to the crossing rather than the states of the dense output, which
-                // is an order lower: every state, related to the event or not, keeps the
-                // solver's order (with the interpolant's states, 168 events of an unrelated
-                // `sign` raised an oscillator's error from 7.6e-7 to 9.5e-6 at rtol 1e-6).
-                h_step = t_end - t;
-                let x0 = std::mem::take(&mut self.x);
-                let mut x1 = std::mem::take(&mut self.x1);
-                stepper.step(&mut self.sys, t, h_step, &x0, &mut x1);
-                self.x = x0;
-                self.x1 = x1;
-                // Delay points over the step to the event; signals left at its end.
-                if nd > 0 {
-                    self.fill_delay_points(stepper, t, h_step, 1.0);
-                }
-                let x1 = std::mem::take(&mut self.x1);
-                self.sys.outputs(t_end, &x1, Side::Left);
-                self.x1 = x1;
-            }
-
-            // Rows strictly inside the step, from the dense output.
-            if let Some(dt) = self.opts.output_step {
-                while self.next_output <= self.output_count {
-                    let grid = self.opts.start + self.next_output as f64 * dt;
-                    if grid >= t_end - 1e-9 * dt {
-                        break;
-                    }
-                    if grid > t {
-                        stepper.dense((grid - t) / h_step, &mut self.x_dense);
-                        self.signals_end.copy_from_slice(&self.sys.signals);
-                        let x = std::mem::take(&mut self.x_dense);
-                        let cone = std::mem::take(&mut self.record_cone);
-                        self.sys.outputs_of(&cone, grid, &x, Side::Left);
-                        self.record_cone = cone;
-                        self.x_dense = x;
-                        self.emit_row(grid, recorder)?;
-                        self.sys.signals.copy_from_slice(&self.signals_end);
-                    }
-                    self.next_output += 1;
-                }
-            }
-
-            // Accept.
-            for d in 0..nd {
-                let p = self.delay_points[d];
-                self.delay_peak[d] = p.iter().fold(self.delay_peak[d], |m, v| m.max(v.abs()));
-                self.sys.lines[d].push(t, t_end, p);
-                self.sys.lines[d].prune(t_end);
-                self.stats.max_history_segments =
-                    self.stats.max_history_segments.max(self.sys.lines[d].len());
-            }
-            std::mem::swap(&mut self.x, &mut self.x1);
-            self.t = t_end;
-            self.stats.accepted_steps += 1;
-            self.sys.notify_step_accepted(t_end, &self.x);
-            if t_end - t <= time_eps(t) {
-                stalled += 1;
-                if stalled > MAX_STALLED_EVENTS {
-                    return Err(Error::Numerical {
-                        t,
-                        block: self.event_block().unwrap_or_else(|| "(none)".into()),
-                        message: format!("{MAX_STALLED_EVENTS} steps without time advancing (Zeno behaviour: a switching block chatters)"),
-                    });
-                }
-            } else {
-                stalled = 0;
-            }
-
-            let at_landing = landing && !event;
-            if event || at_landing {
-                if event {
-                    self.stats.events += 1;
-                    // The blocks whose functions crossed: their corners reach the delays too.
-                    for k in 0..self.sys.model.with_zc.len() {
-                        let b = self.sys.model.with_zc[k];
-                        let (z0, z1) =
-                            (self.sys.model.zc_offset[b], self.sys.model.zc_offset[b + 1]);
-                        if (z0..z1).any(|j| crossed(self.zsign[j], self.z1[j])) {
-                            self.mark_origin(b, 0);
-                        }
-                    }
-                } else {
-                    self.stats.breakpoints += 1;
-                }
-                self.handle_time_point(t_end, recorder)?;
-                stepper.restart();
-            } else {
-                stepper.accept();
-                for j in 0..nz {
-                    let s = sign(self.z1[j]);
-                    if s != 0 {
-                        self.zsign[j] = s;
-                    }
-                }
-                std::mem::swap(&mut self.z0, &mut self.z1);
-                self.check_finite(t_end)?;
-                self.row_at(t_end, recorder)?;
-            }
-            self.capture_delay_start();
-            if let Some(hook) = self.hook.as_mut() {
-                hook.after_step(t_end).map_err(|e| Error::Stopped {
-                    t: t_end,
-                    message: e.0,
-                })?;
-            }
-
-            // Next step size.
-            if adaptive {
-                let mut fac = if err == 0.0 {
-                    5.0
-                } else {
-                    (0.9 * err.powf(-1.0 / stepper.order() as f64)).clamp(0.2, 5.0)
-                };
-                if last_reject {
-                    fac = fac.min(1.0);
-                }
-                last_reject = false;
-                if !(event || at_landing) || h_step >= h {
-                    h = h_step * fac;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// How many equal parts a step of `h` is checked in for zero crossings: its quarters (the
-    /// points the delay histories use), or more to keep the parts within
-    /// `zero_crossing_interval`.
-    fn zero_crossing_parts(&self, h: f64) -> usize {
-        match self.opts.zero_crossing_interval {
-            Some(interval) => 4 * ((h / (4.0 * interval)).ceil() as usize).max(1),
-            None => 4,
-        }
-    }
-
-    /// The first part `[θ_lo, θ_hi]` of the trial step `[t, t + h]` over which a zero-crossing
-    /// function changed sign, checking the interior points of [`Run::zero_crossing_parts`] in
-    /// order and then the end (whose values `z1` holds). Leaves the values at `θ_lo` in `z0` and
-    /// at `θ_hi` in `z1` (what `locate` starts from). Changes the signals of the blocks the
-    /// functions read.
-    fn scan_crossings(&mut self, stepper: &dyn Stepper, t: f64, h: f64) -> Option<(f64, f64)> {
-        let nz = self.z0.len();
-        let parts = self.zero_crossing_parts(h);
-        let cone = std::mem::take(&mut self.zero_crossing_cone);
-        let mut z = std::mem::take(&mut self.z_point);
-        let mut lo = 0.0;
-        let mut found = None;
-        for j in 1..parts {
-            let theta = j as f64 / parts as f64;
-            let tt = t + theta * h;
-            stepper.dense(theta, &mut self.x_dense);
-            let x = std::mem::take(&mut self.x_dense);
-            self.sys.outputs_of(&cone, tt, &x, Side::Left);
-            self.sys.zero_crossings(tt, &x, &mut z);
-            self.x_dense = x;
-            if (0..nz).any(|k| crossed(self.zsign[k], z[k])) {
-                std::mem::swap(&mut self.z1, &mut z);
-                found = Some((lo, theta));
-                break;
-            }
-            std::mem::swap(&mut self.z0, &mut z);
-            lo = theta;
-        }
-        self.z_point = z;
-        self.zero_crossing_cone = cone;
-        found.or_else(|| {
-            (0..nz)
-                .any(|k| crossed(self.zsign[k], self.z1[k]))
-                .then_some((lo, 1.0))
-        })
-    }
-
-    /// Locate the earliest zero crossing in `[lo, hi]` of the trial step `[t, t + h]`, with the
-    /// values at `lo` in `z0` and at `hi` in `z1`; returns θ just past it.
-    fn locate(
-        &mut self,
-        stepper: &dyn Stepper,
-        t: f64,
-        h: f64,
-        mut lo: f64,
-        mut hi: f64,
-    ) -> Result<f64> {
-        let nz = self.z0.len();
-        let tol = 1e-13 * t.abs().max(1.0) / h;
-        // Values at lo, at hi, and scratch; given back below.
-        let mut zlo = std::mem::take(&mut self.z0);
-        let mut zhi = std::mem::take(&mut self.z1);
-        let mut z = std::mem::take(&mut self.z_try);
-        let mut retained = 0i32; // > 0: hi kept in a row; < 0: lo kept in a row
-        for _ in 0..200 {
-            if hi - lo <= tol {
-                break;
-            }
-            // Secant estimate per crossing function, earliest wins.
-            let mut theta = hi;
-            for j in 0..nz {
-                if crossed(self.zsign[j], zhi[j]) {
-                    let (a, b) = (zlo[j], zhi[j]);
-                    let est = if a != b {
-                        lo + (hi - lo) * a / (a - b)
-                    } else {
-                        0.5 * (lo + hi)
-                    };
-                    theta = theta.min(est);
-                }
-            }
-            if retained.abs() >= 2 || !(theta > lo && theta < hi) {
-                theta = 0.5 * (lo + hi);
-                retained = 0;
-            }
-            let span = hi - lo;
-            theta = theta.clamp(lo + 0.01 * span, hi - 0.01 * span);
-            stepper.dense(theta, &mut self.x_dense);
-            let x = std::mem::take(&mut self.x_dense);
-            self.sys.outputs(t + theta * h, &x, Side::Left);
-            self.sys.zero_crossings(t + theta * h, &x, &mut z);
-            self.x_dense = x;
-            if (0..nz).any(|j| crossed(self.zsign[j], z[j])) {
-                hi = theta;
-                zhi.copy_from_slice(&z);
-                retained = if retained > 0 { retained + 1 } else { 1 };
-            } else {
-                lo = theta;
-                zlo.copy_from_slice(&z);
-                retained = if retained < 0 { retained - 1 } else { -1 };
-            }
-        }
-        self.z0 = zlo;
-        self.z1 = zhi;
-        self.z_try = z;
-        Ok(hi)
     }
 
     fn event_block(&self) -> Option<String> {
