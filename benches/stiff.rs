@@ -95,8 +95,7 @@ fn lag_chain(c: &mut Criterion) {
                     || compile_str(&yaml, &[], &registry).unwrap(),
                     |mut model| {
                         with_forced_storage(storage, || {
-                            let options = model.options.clone();
-                            simulate_with(&mut model, &options, &mut NullRecorder, None).unwrap()
+                            simulate_with(&mut model, &mut NullRecorder, None).unwrap()
                         })
                     },
                     criterion::BatchSize::SmallInput,
