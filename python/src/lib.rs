@@ -229,7 +229,7 @@ impl SignalPoll {
         // The clock is read every 64 steps only: a step of the Fig. 3 loop takes about a
         // microsecond.
         self.steps = self.steps.wrapping_add(1);
-        if self.steps % 64 != 0 || self.last.elapsed() < SIGNAL_POLL {
+        if !self.steps.is_multiple_of(64) || self.last.elapsed() < SIGNAL_POLL {
             return Ok(());
         }
         self.last = Instant::now();
