@@ -8,7 +8,7 @@
 #   Kc = kappa/(Km T^2), Ti = tau_i T, TD = tau_D T, s_o = (s_o T)/T, with the QRDP constants
 #   kappa = 0.12479, tau_i = 10.3232, tau_D = 4.0433, s_o T = -0.41577 (docs/paper.md; the paper
 #   prints 0.125, 10.324, 4.043, -0.416), solved from the quadruple-root conditions by the
-#   tuning functions qrdp_kc, qrdp_ti, ... (engine/src/tuning.rs), not typed in.
+#   tuning functions qrdp_kc, qrdp_ti, ... (paper/src/lib.rs), not typed in.
 # The three prefilters (Km in {0.8, 1, 1.2}: --set Km=0.8):
 #   (38) b = c = 0 (default)
 #   (39) b = b1 = -1/(Ti s_o) = 0.233, c = c1 = 0:        --set b=b1 --set c=c1

@@ -4,10 +4,11 @@
 
 use std::fmt::Write as _;
 
+use blocksim_engine::expr::Function;
 use blocksim_engine::registry::BlockType;
 
-/// The page for these types, in the order given.
-pub fn markdown(types: &[&BlockType]) -> String {
+/// The page for these types and functions, in the order given.
+pub fn markdown(types: &[&BlockType], functions: &[&Function]) -> String {
     let mut page = String::new();
     page.push_str("# Block reference\n\n");
     page.push_str(
@@ -30,6 +31,9 @@ pub fn markdown(types: &[&BlockType]) -> String {
             cell(t.summary)
         );
     }
+    if !functions.is_empty() {
+        page.push_str("- [Functions of expressions](#functions-of-expressions)\n");
+    }
     for t in types {
         let _ = write!(page, "\n## {}\n\n{}\n\n", t.name, t.summary);
         let _ = writeln!(page, "- inputs: {}", t.inputs);
@@ -50,6 +54,19 @@ pub fn markdown(types: &[&BlockType]) -> String {
                     .unwrap_or_default(),
                 cell(p.doc)
             );
+        }
+    }
+    if !functions.is_empty() {
+        page.push_str(
+            "\n## Functions of expressions\n\nWhat an expression (a parameter, a numeric field, a \
+             transfer function's coefficients, an `fcn` of parameters) may call: the built-in \
+             math functions, then the ones the host registered (here the paper's tuning rules, \
+             from the `blocksim-paper` crate). Besides these, `Niy(n, To, Td)` is a polynomial \
+             in `s`, allowed only in a transfer function; `pi` and `e` are constants.\n\n\
+             | function | meaning |\n|---|---|\n",
+        );
+        for f in functions {
+            let _ = writeln!(page, "| `{}({})` | {} |", f.name, f.args, cell(f.doc));
         }
     }
     page

@@ -52,11 +52,13 @@ pub fn diagram_source() -> FileSystem {
     FileSystem::with_search_path(search_path)
 }
 
-/// Every block type: the standard library, the loader's `subsystem`, the hardware blocks.
+/// Every block type: the standard library, the loader's `subsystem`, the hardware blocks; and
+/// the paper's tuning rules as functions of diagram expressions (`blocksim-paper`).
 pub fn registry() -> Registry {
     let mut registry = Registry::new();
     blocksim_blocks::register_standard(&mut registry);
     blocksim_engine::load::register_structural(&mut registry);
     blocksim_hw::register(&mut registry);
+    blocksim_paper::register(&mut registry);
     registry
 }

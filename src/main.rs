@@ -640,17 +640,30 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
     let registry = registry();
     let mut text = String::new();
     use std::fmt::Write as _;
-    let types: Vec<_> = match name {
-        None => registry.types().collect(),
-        Some(n) => vec![registry.get(n).ok_or_else(|| {
-            format!(
-                "unknown block type `{n}`{}",
-                blocksim_engine::suggest::did_you_mean(n, registry.names())
-            )
-        })?],
+    // `blocks NAME` shows one type, or one function of expressions.
+    let (types, functions): (Vec<_>, Vec<_>) = match name {
+        None => (
+            registry.types().collect(),
+            registry.functions().iter().collect(),
+        ),
+        Some(n) => match (registry.get(n), registry.functions().get(n)) {
+            (Some(t), _) => (vec![t], Vec::new()),
+            (None, Some(f)) => (Vec::new(), vec![f]),
+            (None, None) => {
+                return Err(format!(
+                    "unknown block type `{n}`{}",
+                    blocksim_engine::suggest::did_you_mean(
+                        n,
+                        registry
+                            .names()
+                            .chain(registry.functions().iter().map(|f| f.name))
+                    )
+                ))
+            }
+        },
     };
     if markdown {
-        return emit(out, &block_docs::markdown(&types));
+        return emit(out, &block_docs::markdown(&types, &functions));
     }
     for t in types {
         let _ = writeln!(text, "{}: {}", t.name, t.summary);
@@ -672,6 +685,12 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
             }
         }
         text.push('\n');
+    }
+    if !functions.is_empty() {
+        let _ = writeln!(text, "functions of expressions:");
+        for f in functions {
+            let _ = writeln!(text, "  {}({}): {}", f.name, f.args, f.doc);
+        }
     }
     let _ = fs::metadata(".");
     emit(out, &text)

@@ -220,7 +220,7 @@ impl Compiler<'_> {
                     .collect();
                 if let Some(values) = consts {
                     // Every argument is a number: evaluate once (also the tuning rules).
-                    return match expr::call_builtin(name, &values) {
+                    return match self.scope.functions().call(name, &values) {
                         Some(Ok(v)) => Ok(Node::Const(v)),
                         Some(Err(m)) => Err(self.fail(m, Some(name))),
                         None => Err(self.fail(
@@ -302,7 +302,7 @@ pub struct Fcn {
 impl Fcn {
     /// Compile `text` with `inputs` inputs in `scope`.
     pub fn new(text: &str, inputs: usize, scope: &Scope) -> Result<Fcn, BuildError> {
-        let parsed = expr::parse(text)
+        let parsed = expr::parse(text, scope.functions())
             .map_err(|e| BuildError::param("expr", describe_expr_error(text, &e)))?;
         let mut c = Compiler {
             scope,

@@ -4,7 +4,7 @@
 # added to the output the controller sees.
 # Why a variant: the shipped fig06 file fixes the plant's `a` to 0 and has no noise source; this
 # file is fig06 with those two additions (same blocks otherwise, the shipped lib/ plant), and it
-# takes the QRDP tuning from the engine's tuning rules (qrdp_kc, ... of engine/src/tuning.rs)
+# takes the QRDP tuning from the paper's tuning rules (qrdp_kc, ... of paper/src/lib.rs)
 # instead of printed constants.
 #   PID (32) with series filter (42): u = Kc (1 + 1/(s Ti) + s TD)/(T1 s + 1) (Fp w - y_meas)
 #   prefilter (37); (b, c) = (0, 0) (38), (b1, c1) (39), (b2, c2) (41): --set b=b1 --set c=c1 ...

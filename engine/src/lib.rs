@@ -30,7 +30,6 @@ pub mod run;
 pub mod schema;
 pub mod simulation;
 pub mod suggest;
-pub mod tuning;
 
 // The paths these modules had before the engine was split into stage folders; code outside the
 // engine (the CLI, blocks, hw, tests, benches, fuzz targets) still uses them.

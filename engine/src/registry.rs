@@ -8,7 +8,7 @@ use indexmap::IndexMap;
 
 use crate::block::Block;
 use crate::linear::tf::{self, TransferFunction};
-use crate::load::expr::{self, Scope};
+use crate::load::expr::{self, Function, Functions, Scope};
 use crate::load::spec::Value;
 
 /// The kind of value a parameter takes: for `blocksim blocks` and for the JSON type of the
@@ -113,9 +113,12 @@ impl BuildError {
 }
 
 /// Every block type the loader knows, in the order `blocksim blocks` lists them.
+/// With the block types, the functions diagram expressions may call (the built-in math ones
+/// and what the host registers with [`Registry::register_function`]).
 #[derive(Clone, Default)]
 pub struct Registry {
     types: IndexMap<&'static str, BlockType>,
+    functions: Functions,
 }
 
 impl Registry {
@@ -142,6 +145,24 @@ impl Registry {
     /// Every type's name, in registration order.
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
         self.types.keys().copied()
+    }
+
+    /// Add a function diagram expressions may call (in `params:`, in any numeric field, in a
+    /// transfer function's constant subexpressions, in an `fcn` of parameters); a later
+    /// registration of the same name replaces the earlier one.
+    ///
+    /// # Panics
+    /// When the name is not an identifier or is reserved: a built-in math function
+    /// ([`expr::BUILTINS`]), `Niy`, the constants `pi` and `e`, or `s`. This is a mistake in
+    /// the host's code, found the first time the registry is built.
+    pub fn register_function(&mut self, function: Function) {
+        self.functions.register(function);
+    }
+
+    /// The functions expressions may call: the built-in ones, then the registered ones in
+    /// registration order.
+    pub fn functions(&self) -> &Functions {
+        &self.functions
     }
 }
 
@@ -298,7 +319,7 @@ impl<'a> BlockArgs<'a> {
                     }
                     None => unreachable!("has() said the field is present"),
                 };
-                let parsed = expr::parse(&text)
+                let parsed = expr::parse(&text, self.scope.functions())
                     .map_err(|e| BuildError::param(tf_field, describe_expr_error(&text, &e)))?;
                 tf::from_expr_in(&parsed, self.scope, var)
                     .map_err(|e| BuildError::param(tf_field, describe_expr_error(&text, &e)))
@@ -335,7 +356,7 @@ pub fn value_to_number(v: &Value, scope: &Scope) -> Result<f64, String> {
     match v {
         Value::Number(x) => Ok(*x),
         Value::Text(s) => {
-            let e = expr::parse(s).map_err(|e| describe_expr_error(s, &e))?;
+            let e = expr::parse(s, scope.functions()).map_err(|e| describe_expr_error(s, &e))?;
             e.eval(scope).map_err(|e| describe_expr_error(s, &e))
         }
         other => Err(format!(
@@ -354,5 +375,77 @@ pub fn describe_expr_error(text: &str, e: &expr::ExprError) -> String {
             format!("{} in \"{part}\" at column {c}", e.message)
         }
         None => format!("{} in \"{}\"", e.message, crate::error::quote(text)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::load::expr::Arity;
+
+    /// A function a host might register: the hypotenuse, refusing negative lengths.
+    const HYPOT: Function = Function {
+        name: "hypot",
+        arity: Arity::Between(1, 2),
+        args: "a[, b]",
+        doc: "sqrt(a^2 + b^2)",
+        f: |a| {
+            if a.iter().any(|x| *x < 0.0) {
+                return Err("`hypot`: lengths must be >= 0".into());
+            }
+            Ok(a.iter().map(|x| x * x).sum::<f64>().sqrt())
+        },
+    };
+
+    #[test]
+    fn registered_functions_are_called_from_expressions() {
+        let mut registry = Registry::new();
+        registry.register_function(HYPOT);
+        let scope = Scope::with_functions(registry.functions().clone());
+        // 3-4-5 triangle; one argument is its own length.
+        assert_eq!(expr::eval_str("hypot(3, 4)", &scope), Ok(5.0));
+        assert_eq!(expr::eval_str("2*hypot(7)", &scope), Ok(14.0));
+        let e = expr::eval_str("1 + hypot(1, 2, 3)", &scope).unwrap_err();
+        assert_eq!(
+            (e.message.as_str(), e.column),
+            (
+                "wrong number of arguments to 'hypot': expected 1 to 2, got 3",
+                Some(5)
+            )
+        );
+        let e = expr::eval_str("hypot(-1, 0)", &scope).unwrap_err();
+        assert_eq!(
+            (e.message.as_str(), e.column),
+            ("`hypot`: lengths must be >= 0", Some(1))
+        );
+        // Registered after the built-ins, in registration order.
+        let names: Vec<_> = registry.functions().iter().map(|f| f.name).collect();
+        assert_eq!(names.last(), Some(&"hypot"));
+        assert_eq!(names.len(), expr::BUILTINS.len() + 1);
+    }
+
+    #[test]
+    fn unregistered_functions_are_unknown_with_a_near_match() {
+        let mut registry = Registry::new();
+        registry.register_function(HYPOT);
+        let with = Scope::with_functions(registry.functions().clone());
+        let e = expr::eval_str("2*hypt(1)", &with).unwrap_err();
+        assert_eq!(
+            (e.message.as_str(), e.column),
+            ("unknown function 'hypt' (did you mean 'hypot'?)", Some(3))
+        );
+        // Without the registration the engine knows only its math functions.
+        let e = expr::eval_str("hypot(3, 4)", &Scope::default()).unwrap_err();
+        assert!(e.message.starts_with("unknown function 'hypot'"), "{e}");
+        assert_eq!(e.column, Some(1));
+    }
+
+    #[test]
+    #[should_panic(expected = "function name `exp` is reserved")]
+    fn a_builtin_cannot_be_replaced() {
+        Registry::new().register_function(Function {
+            name: "exp",
+            ..HYPOT
+        });
     }
 }

@@ -12,7 +12,7 @@
 //! calibration of each quantity (an expression of `raw`) are configuration; the defaults
 //! are the drivers' (see `hw/PROTOCOL.md`, "The udaq28lt dialect").
 
-use blocksim_engine::expr::{self, Expr, Scope};
+use blocksim_engine::expr::{self, Expr, Functions, Scope};
 
 use crate::error::{HwError, Result};
 
@@ -62,14 +62,15 @@ pub struct Calibration {
 
 impl Calibration {
     /// Parse `text`; it may use `raw`, numbers, the constants and functions of parameter
-    /// expressions, and no other name; it must be finite at raw = 0 and at [`RAW_MAX`].
+    /// expressions (the built-in math ones: a calibration is the rig's, not the diagram's), and no
+    /// other name; it must be finite at raw = 0 and at [`RAW_MAX`].
     pub fn new(quantity: &str, text: &str) -> Result<Calibration> {
         let bad = |m: String| {
             HwError::Config(format!(
                 "bad calibration `{text}` for `{quantity}`: {m}; write an expression of `raw`, e.g. `raw/40.96`"
             ))
         };
-        let expr = expr::parse(text).map_err(|e| bad(e.to_string()))?;
+        let expr = expr::parse(text, &Functions::default()).map_err(|e| bad(e.to_string()))?;
         let mut names = Vec::new();
         expr.names(&mut names);
         if let Some(other) = names.iter().find(|n| *n != "raw") {

@@ -326,12 +326,11 @@ fn eval_rat(e: &Expr, scope: &Scope, var: &str, depth: usize) -> Result<Rat, Eva
                     den: Poly::constant(1.0),
                 }
             } else {
-                match expr::call_builtin(name, &consts) {
+                match scope.functions().call(name, &consts) {
                     Some(r) => Rat::constant(r.map_err(|m| EvalFail::new(m, Some(name)))?),
                     None => {
-                        let known = expr::function_names();
                         return Err(EvalFail::new(
-                            format!("unknown function '{name}'{}", did_you_mean(name, known)),
+                            scope.functions().unknown_message(name),
                             Some(name),
                         ));
                     }
@@ -437,7 +436,7 @@ pub fn from_text(src: &str, scope: &Scope) -> Result<TransferFunction, ExprError
 
 /// [`from_text`] in the variable `var` (see [`from_expr_in`]).
 pub fn from_text_in(src: &str, scope: &Scope, var: &str) -> Result<TransferFunction, ExprError> {
-    let e = expr::parse(src)?;
+    let e = expr::parse(src, scope.functions())?;
     let r = eval_rat(&e, scope, var, 0).map_err(|f| f.into_error(Some(src)))?;
     finish(r.num, r.den, var)
 }
@@ -529,9 +528,9 @@ mod tests {
     use proptest::prelude::*;
 
     fn scope(pairs: &[(&str, f64)]) -> Scope {
-        Scope {
-            values: pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
-        }
+        let mut scope = Scope::default();
+        scope.values = pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+        scope
     }
 
     fn tf(src: &str, sc: &Scope) -> TransferFunction {
@@ -741,7 +740,7 @@ mod tests {
         #[test]
         fn binomial_expansion(t in 0.01..10.0f64, k in 0u32..=12) {
             let sc = scope(&[("T", t)]);
-            let (num, den) = rational_from_expr(&expr::parse("(1+T*s)^k".replace('k', &k.to_string()).as_str()).unwrap(), &sc).unwrap();
+            let (num, den) = rational_from_expr(&expr::parse("(1+T*s)^k".replace('k', &k.to_string()).as_str(), sc.functions()).unwrap(), &sc).unwrap();
             prop_assert_eq!(den.0, vec![1.0]);
             prop_assert_eq!(num.0.len(), k as usize + 1);
             for (j, cj) in num.0.iter().enumerate() {

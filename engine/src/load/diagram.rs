@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use crate::block::{Block, Ports};
 use crate::error::{Error, Location, Result};
-use crate::load::expr::Scope;
+use crate::load::expr::{Functions, Scope};
 use crate::load::params;
 use crate::load::source::{DiagramSource, FileSystem};
 use crate::load::spec::{BlockSpec, DiagramSpec, Inputs, PlotSpec, SimulationSpec, Value};
@@ -307,8 +307,10 @@ fn file_scope(
     path: &Path,
     overrides: &[(String, String)],
     prefix: &str,
+    functions: &Functions,
 ) -> Result<Scope> {
-    let scope = params::evaluate(&spec.params, overrides, &Scope::default()).map_err(|e| {
+    let outer = Scope::with_functions(functions.clone());
+    let scope = params::evaluate(&spec.params, overrides, &outer).map_err(|e| {
         let line = source
             .entry("params", &e.param)
             .or_else(|| source.top_key("params"));
@@ -358,7 +360,14 @@ impl Loader<'_> {
     ) -> Result<TopLevel> {
         let (spec, source) = self.parse_file(path, &text)?;
         self.enter_file(path, prefix, included_at)?;
-        let scope = file_scope(&spec, &source, path, overrides, prefix)?;
+        let scope = file_scope(
+            &spec,
+            &source,
+            path,
+            overrides,
+            prefix,
+            self.registry.functions(),
+        )?;
         if parent.is_none() {
             self.max_blocks = max_blocks(&spec, &scope, path, &source)?;
         }

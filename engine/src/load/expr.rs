@@ -20,8 +20,13 @@
 //! scope value (rejecting such a parameter is the job of [`crate::load::params`]), because a file that
 //! silently redefined `e` would change every expression that uses it.
 //!
-//! Functions live in one table, [`BUILTINS`]; adding one is one line there. Evaluation may give
-//! NaN or infinity (`ln(-1)`, `1/0`): callers decide whether that is acceptable.
+//! Functions come from a [`Functions`] table: the math functions of [`BUILTINS`] and the ones
+//! the host registers ([`crate::Registry::register_function`]; the `blocksim` crate registers
+//! the paper's tuning rules). The parser checks a call's name and argument count against the
+//! table it is given; a scope carries the table its expressions were parsed with. Evaluation
+//! may give NaN or infinity (`ln(-1)`, `1/0`): callers decide whether that is acceptable.
+
+use std::sync::Arc;
 
 use indexmap::IndexMap;
 
@@ -80,17 +85,33 @@ impl std::fmt::Display for ExprError {
 
 impl std::error::Error for ExprError {}
 
-/// Named numbers an expression can refer to.
+/// Named numbers an expression can refer to, and the functions it may call.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scope {
     /// The values, in definition order (kept so listings and suggestions are stable).
     pub values: IndexMap<String, f64>,
+    /// The functions: the built-in math functions and what the host registered
+    /// ([`crate::Registry::register_function`]). Shared, so a clone is cheap.
+    functions: Functions,
 }
 
 impl Scope {
+    /// An empty scope whose expressions may call `functions`.
+    pub fn with_functions(functions: Functions) -> Scope {
+        Scope {
+            values: IndexMap::new(),
+            functions,
+        }
+    }
+
     /// The value named `name`, if any.
     pub fn get(&self, name: &str) -> Option<f64> {
         self.values.get(name).copied()
+    }
+
+    /// The functions expressions in this scope may call.
+    pub fn functions(&self) -> &Functions {
+        &self.functions
     }
 }
 
@@ -101,6 +122,8 @@ pub enum Arity {
     Exactly(usize),
     /// This many or more.
     AtLeast(usize),
+    /// From the first to the second, both included.
+    Between(usize, usize),
 }
 
 impl Arity {
@@ -109,93 +132,234 @@ impl Arity {
         match self {
             Arity::Exactly(k) => n == k,
             Arity::AtLeast(k) => n >= k,
+            Arity::Between(lo, hi) => (lo..=hi).contains(&n),
         }
     }
 
-    fn describe(self) -> String {
+    /// The accepted counts in words ("2", "at least 2", "1 to 3"), for messages and listings.
+    pub fn describe(self) -> String {
         match self {
             Arity::Exactly(k) => k.to_string(),
             Arity::AtLeast(k) => format!("at least {k}"),
+            Arity::Between(lo, hi) => format!("{lo} to {hi}"),
         }
     }
 }
 
-/// A scalar function callable from expressions.
-pub struct Builtin {
+/// A numeric function callable from expressions: one of the built-in math functions, or one a
+/// host registers with [`crate::Registry::register_function`] (the paper's tuning rules are
+/// registered so by the `blocksim` crate).
+#[derive(Clone, Copy, Debug)]
+pub struct Function {
     /// The name used in expressions.
     pub name: &'static str,
-    /// Accepted argument counts (checked before `f` is called).
+    /// Accepted argument counts, checked when an expression is parsed (and again before `f`
+    /// is called).
     pub arity: Arity,
-    /// The function; receives exactly an accepted number of arguments.
-    pub f: fn(&[f64]) -> f64,
+    /// The arguments, as documentation (`"Ks, T"`; empty for none).
+    pub args: &'static str,
+    /// One line: what the value is.
+    pub doc: &'static str,
+    /// The function; receives an accepted number of arguments. `Err` is a message about the
+    /// values (`"T = -1 must be positive"`): the caller adds the parameter, block and file.
+    /// The value may be NaN or infinite; callers decide whether that is acceptable.
+    pub f: fn(&[f64]) -> Result<f64, String>,
 }
 
-/// The scalar functions, in one place: add a function with one line here.
-pub static BUILTINS: &[Builtin] = &[
-    Builtin {
+/// The built-in math functions, always available.
+pub static BUILTINS: &[Function] = &[
+    Function {
         name: "exp",
         arity: Arity::Exactly(1),
-        f: |a| a[0].exp(),
+        args: "x",
+        doc: "e^x",
+        f: |a| Ok(a[0].exp()),
     },
-    Builtin {
+    Function {
         name: "ln",
         arity: Arity::Exactly(1),
-        f: |a| a[0].ln(),
+        args: "x",
+        doc: "natural logarithm",
+        f: |a| Ok(a[0].ln()),
     },
-    Builtin {
+    Function {
         name: "log10",
         arity: Arity::Exactly(1),
-        f: |a| a[0].log10(),
+        args: "x",
+        doc: "base-10 logarithm",
+        f: |a| Ok(a[0].log10()),
     },
-    Builtin {
+    Function {
         name: "sqrt",
         arity: Arity::Exactly(1),
-        f: |a| a[0].sqrt(),
+        args: "x",
+        doc: "square root",
+        f: |a| Ok(a[0].sqrt()),
     },
-    Builtin {
+    Function {
         name: "sin",
         arity: Arity::Exactly(1),
-        f: |a| a[0].sin(),
+        args: "x",
+        doc: "sine (radians)",
+        f: |a| Ok(a[0].sin()),
     },
-    Builtin {
+    Function {
         name: "cos",
         arity: Arity::Exactly(1),
-        f: |a| a[0].cos(),
+        args: "x",
+        doc: "cosine (radians)",
+        f: |a| Ok(a[0].cos()),
     },
-    Builtin {
+    Function {
         name: "tan",
         arity: Arity::Exactly(1),
-        f: |a| a[0].tan(),
+        args: "x",
+        doc: "tangent (radians)",
+        f: |a| Ok(a[0].tan()),
     },
-    Builtin {
+    Function {
         name: "abs",
         arity: Arity::Exactly(1),
-        f: |a| a[0].abs(),
+        args: "x",
+        doc: "absolute value",
+        f: |a| Ok(a[0].abs()),
     },
-    Builtin {
+    Function {
         name: "sign",
         arity: Arity::Exactly(1),
+        args: "x",
+        doc: "1, -1, or x itself for 0, -0 and NaN",
         f: |a| {
-            if a[0] > 0.0 {
+            Ok(if a[0] > 0.0 {
                 1.0
             } else if a[0] < 0.0 {
                 -1.0
             } else {
                 a[0] // 0, -0 or NaN
-            }
+            })
         },
     },
-    Builtin {
+    Function {
         name: "min",
         arity: Arity::AtLeast(2),
-        f: |a| a.iter().copied().fold(f64::INFINITY, f64::min),
+        args: "x1, x2, ...",
+        doc: "the smallest argument",
+        f: |a| Ok(a.iter().copied().fold(f64::INFINITY, f64::min)),
     },
-    Builtin {
+    Function {
         name: "max",
         arity: Arity::AtLeast(2),
-        f: |a| a.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        args: "x1, x2, ...",
+        doc: "the largest argument",
+        f: |a| Ok(a.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
     },
 ];
+
+/// The functions expressions may call: [`BUILTINS`], then the registered ones in registration
+/// order. Shared behind an `Arc`: every scope of a load holds the same table.
+#[derive(Clone)]
+pub struct Functions {
+    table: Arc<IndexMap<&'static str, Function>>,
+}
+
+impl Default for Functions {
+    /// The built-in math functions only.
+    fn default() -> Functions {
+        Functions {
+            table: Arc::new(BUILTINS.iter().map(|f| (f.name, *f)).collect()),
+        }
+    }
+}
+
+impl std::fmt::Debug for Functions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.table.keys()).finish()
+    }
+}
+
+impl PartialEq for Functions {
+    /// Two tables are equal when they have the same names in the same order (the functions
+    /// themselves are code, which cannot be compared).
+    fn eq(&self, other: &Functions) -> bool {
+        Arc::ptr_eq(&self.table, &other.table) || self.table.keys().eq(other.table.keys())
+    }
+}
+
+impl Functions {
+    /// Add `function`, replacing a registered one of the same name.
+    ///
+    /// # Panics
+    /// When the name is not an identifier, or is reserved: a built-in function, a polynomial
+    /// function ([`POLY_FUNCTIONS`]), a constant, or `s`. That is a mistake in the host's code,
+    /// not in a diagram, and a diagram calling the function would otherwise mean something else
+    /// than the host intended.
+    pub(crate) fn register(&mut self, function: Function) {
+        let name = function.name;
+        assert!(
+            is_identifier(name),
+            "function name `{name}` is not an identifier"
+        );
+        assert!(
+            !BUILTINS.iter().any(|b| b.name == name)
+                && !POLY_FUNCTIONS.iter().any(|(n, _)| *n == name)
+                && constant(name).is_none()
+                && name != "s",
+            "function name `{name}` is reserved (a built-in function, a constant or `s`)"
+        );
+        Arc::make_mut(&mut self.table).insert(name, function);
+    }
+
+    /// The function named `name` (scalar-valued; not the polynomial [`POLY_FUNCTIONS`]).
+    pub fn get(&self, name: &str) -> Option<&Function> {
+        self.table.get(name)
+    }
+
+    /// Every scalar function, built-ins first, then in registration order.
+    pub fn iter(&self) -> impl Iterator<Item = &Function> {
+        self.table.values()
+    }
+
+    /// The arity of any function known to expressions (scalar or polynomial-valued).
+    pub fn arity(&self, name: &str) -> Option<Arity> {
+        self.get(name).map(|f| f.arity).or_else(|| {
+            POLY_FUNCTIONS
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, a)| *a)
+        })
+    }
+
+    /// All function names (polynomial-valued ones included), for suggestions and for rejecting
+    /// parameters that would collide.
+    pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
+        self.table
+            .keys()
+            .copied()
+            .chain(POLY_FUNCTIONS.iter().map(|(n, _)| *n))
+    }
+
+    /// Call a scalar function: `None` if there is no such scalar function, `Some(Err)` on a
+    /// wrong argument count or values the function refuses, `Some(Ok(value))` otherwise (the
+    /// value may be NaN or infinite).
+    pub fn call(&self, name: &str, args: &[f64]) -> Option<Result<f64, String>> {
+        let function = self.get(name)?;
+        if !function.arity.accepts(args.len()) {
+            return Some(Err(arity_message(name, function.arity, args.len())));
+        }
+        Some((function.f)(args))
+    }
+
+    /// "unknown function 'name'", with a hint or a near match among these functions.
+    pub fn unknown_message(&self, name: &str) -> String {
+        let mut msg = format!("unknown function '{name}'");
+        if name == "log" {
+            msg.push_str(" (use 'ln' for the natural logarithm, 'log10' for base 10)");
+        } else {
+            msg.push_str(&did_you_mean(name, self.names()));
+        }
+        msg
+    }
+}
 
 /// Functions whose value is a polynomial in `s`; only [`crate::linear::tf`] can evaluate them, but the
 /// parser must know them to check names and argument counts.
@@ -209,48 +373,6 @@ pub static CONSTANTS: &[(&str, f64)] = &[("pi", std::f64::consts::PI), ("e", std
 /// The value of a named constant (`pi`, `e`).
 pub fn constant(name: &str) -> Option<f64> {
     CONSTANTS.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
-}
-
-/// The arity of any function known to expressions (scalar or polynomial-valued).
-pub fn function_arity(name: &str) -> Option<Arity> {
-    BUILTINS
-        .iter()
-        .find(|b| b.name == name)
-        .map(|b| b.arity)
-        .or_else(|| {
-            POLY_FUNCTIONS
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, a)| *a)
-        })
-        // The tuning rules check their own argument counts when called.
-        .or_else(|| {
-            crate::tuning::BUILTIN_NAMES
-                .contains(&name)
-                .then_some(Arity::AtLeast(0))
-        })
-}
-
-/// All function names, for suggestions and for rejecting parameters that would collide.
-pub fn function_names() -> impl Iterator<Item = &'static str> {
-    BUILTINS
-        .iter()
-        .map(|b| b.name)
-        .chain(POLY_FUNCTIONS.iter().map(|(n, _)| *n))
-        .chain(crate::tuning::BUILTIN_NAMES.iter().copied())
-}
-
-/// Call a scalar builtin: `None` if there is no such scalar function, `Some(Err)` on a wrong
-/// argument count, `Some(Ok(value))` otherwise (the value may be NaN or infinite).
-pub fn call_builtin(name: &str, args: &[f64]) -> Option<Result<f64, String>> {
-    let Some(b) = BUILTINS.iter().find(|b| b.name == name) else {
-        // Tuning rules of the paper (QRDP PID, triple-pole PD, double-pole P).
-        return crate::tuning::builtin(name, args);
-    };
-    if !b.arity.accepts(args.len()) {
-        return Some(Err(arity_message(name, b.arity, args.len())));
-    }
-    Some(Ok((b.f)(args)))
 }
 
 fn arity_message(name: &str, arity: Arity, got: usize) -> String {
@@ -382,7 +504,9 @@ fn tokenize(src: &str) -> Result<Vec<Token>, ExprError> {
     Ok(toks)
 }
 
-struct Parser {
+struct Parser<'f> {
+    /// The functions calls may name.
+    functions: &'f Functions,
     toks: Vec<Token>,
     pos: usize,
     /// Column just past the end of the text, for "ends too early" errors.
@@ -393,7 +517,7 @@ struct Parser {
 /// A parsed subtree and its height (a leaf is 1).
 type Parsed = (Expr, usize);
 
-impl Parser {
+impl Parser<'_> {
     fn peek(&self) -> Option<&Token> {
         self.toks.get(self.pos)
     }
@@ -531,7 +655,7 @@ impl Parser {
                     let open_col = self.peek().map_or(self.end_col, |t| t.col);
                     self.pos += 1;
                     self.call(name, tok.col, open_col)
-                } else if function_arity(&name).is_some() {
+                } else if self.functions.arity(&name).is_some() {
                     Err(err(
                         format!("'{name}' is a function: call it as '{name}(...)'"),
                         tok.col,
@@ -586,14 +710,8 @@ impl Parser {
         name_col: usize,
         open_col: usize,
     ) -> Result<Parsed, ExprError> {
-        let Some(arity) = function_arity(&name) else {
-            let mut msg = format!("unknown function '{name}'");
-            if name == "log" {
-                msg.push_str(" (use 'ln' for the natural logarithm, 'log10' for base 10)");
-            } else {
-                msg.push_str(&did_you_mean(&name, function_names()));
-            }
-            return Err(err(msg, name_col));
+        let Some(arity) = self.functions.arity(&name) else {
+            return Err(err(self.functions.unknown_message(&name), name_col));
         };
         let mut args = Vec::new();
         let mut height = 1;
@@ -623,11 +741,13 @@ impl Parser {
     }
 }
 
-/// Parse an expression. Never panics; every error has a 1-based column.
-pub fn parse(src: &str) -> Result<Expr, ExprError> {
+/// Parse an expression whose calls may name `functions` (a scope's: [`Scope::functions`]).
+/// Never panics; every error has a 1-based column.
+pub fn parse(src: &str, functions: &Functions) -> Result<Expr, ExprError> {
     let toks = tokenize(src)?;
     let end_col = src.chars().count() + 1;
     let mut p = Parser {
+        functions,
         toks,
         pos: 0,
         end_col,
@@ -651,7 +771,7 @@ pub fn parse(src: &str) -> Result<Expr, ExprError> {
 
 /// Parse and evaluate in one go; evaluation errors get the column of the offending name.
 pub fn eval_str(src: &str, scope: &Scope) -> Result<f64, ExprError> {
-    let e = parse(src)?;
+    let e = parse(src, scope.functions())?;
     e.eval_inner(scope, 0).map_err(|f| f.into_error(Some(src)))
 }
 
@@ -764,7 +884,7 @@ impl Expr {
                     .iter()
                     .map(|a| a.eval_inner(scope, depth + 1))
                     .collect::<Result<Vec<_>, _>>()?;
-                match call_builtin(name, &vals) {
+                match scope.functions.call(name, &vals) {
                     Some(r) => r.map_err(|m| EvalFail::new(m, Some(name)))?,
                     None if POLY_FUNCTIONS.iter().any(|(n, _)| n == name) => {
                         return Err(EvalFail::new(
@@ -776,10 +896,7 @@ impl Expr {
                     }
                     None => {
                         return Err(EvalFail::new(
-                            format!(
-                                "unknown function '{name}'{}",
-                                did_you_mean(name, function_names())
-                            ),
+                            scope.functions.unknown_message(name),
                             Some(name),
                         ))
                     }
@@ -797,6 +914,7 @@ mod tests {
     fn scope(pairs: &[(&str, f64)]) -> Scope {
         Scope {
             values: pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+            ..Scope::default()
         }
     }
 
@@ -809,7 +927,7 @@ mod tests {
     }
 
     fn perr(src: &str) -> ExprError {
-        match parse(src) {
+        match parse(src, &Functions::default()) {
             Ok(e) => panic!("{src} parsed as {e:?}"),
             Err(e) => e,
         }
@@ -863,9 +981,12 @@ mod tests {
         // Non-finite results are allowed here.
         assert!(ev("ln(-1)").is_nan());
         assert_eq!(ev("1/0"), f64::INFINITY);
-        assert_eq!(call_builtin("max", &[1.0, 5.0]), Some(Ok(5.0)));
-        assert!(call_builtin("nope", &[]).is_none());
-        assert!(matches!(call_builtin("exp", &[1.0, 2.0]), Some(Err(_))));
+        assert_eq!(Functions::default().call("max", &[1.0, 5.0]), Some(Ok(5.0)));
+        assert!(Functions::default().call("nope", &[]).is_none());
+        assert!(matches!(
+            Functions::default().call("exp", &[1.0, 2.0]),
+            Some(Err(_))
+        ));
     }
 
     #[test]
@@ -951,7 +1072,7 @@ mod tests {
         let e = eval_str("2*Kx + 1", &s).unwrap_err();
         assert_eq!(e.message, "unknown name 'Kx' (did you mean 'Km' or 'Ks'?)");
         assert_eq!(e.column, Some(3));
-        let e = parse("Kx").unwrap().eval(&s).unwrap_err();
+        let e = parse("Kx", s.functions()).unwrap().eval(&s).unwrap_err();
         assert_eq!(e.column, None);
         let e = eval_str("1 + Niy(2, 1, 1)", &s).unwrap_err();
         assert!(e.message.contains("only allowed in a transfer function"));
@@ -961,9 +1082,12 @@ mod tests {
     #[test]
     fn free_names() {
         let mut v = Vec::new();
-        parse("Km*exp(-Td*s)/(1+To*s)^2 + pi*e + Km")
-            .unwrap()
-            .names(&mut v);
+        parse(
+            "Km*exp(-Td*s)/(1+To*s)^2 + pi*e + Km",
+            &Functions::default(),
+        )
+        .unwrap()
+        .names(&mut v);
         assert_eq!(v, vec!["Km", "Td", "s", "To"]);
     }
 
@@ -979,7 +1103,7 @@ mod tests {
     proptest! {
         #[test]
         fn parser_never_panics(src in "\\PC{0,40}") {
-            let _ = parse(&src).map(|e| e.eval(&Scope::default()));
+            let _ = parse(&src, &Functions::default()).map(|e| e.eval(&Scope::default()));
         }
 
         #[test]

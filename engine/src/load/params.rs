@@ -26,7 +26,7 @@
 
 use indexmap::IndexMap;
 
-use crate::load::expr::{self, Expr, Scope};
+use crate::load::expr::{self, Expr, Functions, Scope};
 use crate::load::spec::Value;
 use crate::suggest::did_you_mean;
 
@@ -72,13 +72,13 @@ enum Def {
     },
 }
 
-fn check_name(name: &str) -> Result<(), ParamError> {
+fn check_name(name: &str, functions: &Functions) -> Result<(), ParamError> {
     let problem = if !expr::is_identifier(name) {
         "is not a valid name: use letters, digits and '_', starting with a letter or '_'"
             .to_string()
     } else if expr::constant(name).is_some() {
         format!("would shadow the constant '{name}', which always means its usual value: rename the parameter")
-    } else if expr::function_arity(name).is_some() {
+    } else if functions.arity(name).is_some() {
         format!("'{name}' is the name of a function: rename the parameter")
     } else if name == "s" {
         "'s' is reserved for the Laplace variable of transfer functions: rename the parameter"
@@ -89,8 +89,13 @@ fn check_name(name: &str) -> Result<(), ParamError> {
     Err(fail(name, problem, None))
 }
 
-fn parse_def(name: &str, text: &str, overridden: bool) -> Result<Def, ParamError> {
-    match expr::parse(text) {
+fn parse_def(
+    name: &str,
+    text: &str,
+    overridden: bool,
+    functions: &Functions,
+) -> Result<Def, ParamError> {
+    match expr::parse(text, functions) {
         Ok(expr) => Ok(Def::Expr {
             expr,
             text: text.to_string(),
@@ -177,7 +182,7 @@ pub fn evaluate(
     outer: &Scope,
 ) -> Result<Scope, ParamError> {
     for name in params.keys() {
-        check_name(name)?;
+        check_name(name, outer.functions())?;
     }
     let mut replaced: IndexMap<&str, &str> = IndexMap::new();
     for (name, text) in overrides {
@@ -197,7 +202,7 @@ pub fn evaluate(
     for (name, value) in params {
         let default = match definition(name, value)? {
             Value::Number(v) => Def::Number(*v),
-            Value::Text(t) => parse_def(name, t, false)?,
+            Value::Text(t) => parse_def(name, t, false, outer.functions())?,
             other => {
                 return Err(fail(
                     name,
@@ -210,7 +215,7 @@ pub fn evaluate(
             }
         };
         defs.push(match replaced.get(name.as_str()) {
-            Some(text) => parse_def(name, text, true)?,
+            Some(text) => parse_def(name, text, true, outer.functions())?,
             None => default,
         });
     }
@@ -288,7 +293,7 @@ pub fn evaluate(
         work.values.insert(names[i].to_string(), v);
     }
 
-    let mut result = Scope::default();
+    let mut result = Scope::with_functions(outer.functions().clone());
     for (name, v) in names.iter().zip(&values) {
         result.values.insert(name.to_string(), *v);
     }

@@ -1,10 +1,17 @@
-//! Controller tuning by multiple real dominant poles (paper Sec. III eq. (27), Sec. IV
-//! eqs. (32)–(42), Sec. V eq. (49)).
+//! blocksim-paper: controller tuning by multiple real dominant poles (paper Sec. III eq. (27),
+//! Sec. IV eqs. (32)–(42), Sec. V eq. (49)), as functions diagram expressions can call.
 //!
-//! Why this module exists: the paper's diagrams use gains that it prints rounded to three
+//! Why a crate of its own: these rules belong to one paper, not to simulation, so the engine
+//! does not carry them (it knows only the math functions and what a host registers with
+//! `Registry::register_function`), and they are not blocks, so the block library does not
+//! either. The `blocksim` crate's `registry()` calls [`register`], so every diagram, sweep, the
+//! view and the Python package see them; a host with other design rules registers its own.
+//!
+//! Why these functions exist: the paper's diagrams use gains that it prints rounded to three
 //! digits (`0.079`, `0.461`, `0.125`, `10.324`, `4.043`, `0.150`, `1/e`). Rather than typing
-//! those in, the diagrams call the functions here (directly or through [`builtin`] from diagram
-//! expressions), which solve the multiple-pole conditions numerically to full precision.
+//! those in, the diagrams call the functions here (directly, or from diagram expressions once
+//! [`register`] has added [`FUNCTIONS`] to the registry), which solve the multiple-pole
+//! conditions numerically to full precision.
 //!
 //! # The common problem
 //! All three designs are the same problem in normalised time `p = s T` (`T` the loop dead
@@ -35,19 +42,32 @@
 //! Accuracy: the Newton iteration stops at a step below `1e-15 |p|`; results agree with an
 //! independent Newton solve of the four original PID conditions to ~1e-12 (tests).
 
+#![warn(missing_docs)]
+
 use std::sync::OnceLock;
+
+use blocksim_engine::expr::{Arity, Function};
+use blocksim_engine::Registry;
 
 /// Errors of the tuning functions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TuningError {
+    /// A plant parameter outside the rule's domain (a gain of zero, a negative dead time).
     #[error("`{name}` = {value} is invalid: {reason}")]
     InvalidParameter {
+        /// The parameter's name in the paper (`Ks`, `T`).
         name: &'static str,
+        /// The value given.
         value: f64,
+        /// What it must be.
         reason: &'static str,
     },
+    /// Newton's iteration on the multiple-pole equation did not settle.
     #[error("the multiple-pole equation of order {order} did not converge")]
-    NoConvergence { order: usize },
+    NoConvergence {
+        /// The order `n` of the quasi-polynomial.
+        order: usize,
+    },
 }
 
 /// Ratio `T1 / Te` of the PID series filter `Q = 1/(T1 s + 1)` (42) to its equivalent dead time
@@ -141,9 +161,13 @@ pub fn multiple_dominant_pole(n: usize) -> Result<MultiplePole, TuningError> {
 /// prints 0.125, 10.324, 4.043, -0.416; its τ_i is one unit high in the last digit (10.323).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Qrdp {
+    /// `κ = Kc Ks T^2`.
     pub kappa: f64,
+    /// `τ_i = Ti/T`.
     pub tau_i: f64,
+    /// `τ_D = TD/T`.
     pub tau_d: f64,
+    /// The quadruple pole `s_o T`.
     pub so_t: f64,
 }
 
@@ -193,7 +217,9 @@ impl Qrdp {
 /// Setpoint weights of the prefilter (37) `Fp = (c Ti TD s^2 + b Ti s + 1)/(Ti TD s^2 + Ti s + 1)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prefilter {
+    /// The proportional setpoint weight `b`.
     pub b: f64,
+    /// The derivative setpoint weight `c`.
     pub c: f64,
 }
 
@@ -207,9 +233,13 @@ impl Prefilter {
 /// Dimensional PID parameters of (32): `C = Kc (1 + 1/(s Ti) + s TD)`, closed-loop pole `so`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PidTuning {
+    /// The gain `Kc`.
     pub kc: f64,
+    /// The integral time `Ti`.
     pub ti: f64,
+    /// The derivative time `TD`.
     pub td: f64,
+    /// The closed loop's quadruple pole `s_o` (1/time).
     pub so: f64,
 }
 
@@ -292,66 +322,113 @@ pub fn ipdt_p_double_pole(ks: f64, td: f64) -> Result<(f64, f64), TuningError> {
     Ok((m.coeffs[0] / (ks * td), m.p / td))
 }
 
-/// Scalar functions for diagram expressions. Returns `None` if `name` is not one of ours,
-/// `Some(Err(message))` for a wrong argument count or invalid values.
-///
-/// | name | args | value |
-/// |---|---|---|
-/// | `qrdp_kc` | `Ks, T` | `κ/(Ks T^2)` (35) |
-/// | `qrdp_ti` | `T` | `τ_i T` |
-/// | `qrdp_td` | `T` | `τ_D T` |
-/// | `qrdp_so` | `T` | `s_o = (s_o T)/T` |
-/// | `qrdp_b1`, `qrdp_b2`, `qrdp_c2` | – | prefilter weights (39), (41) (dimensionless) |
-/// | `qrdp_t1` | `Te` | series filter `T1 = 0.271 Te` (42) |
-/// | `pd3_kp`, `pd3_kd` | `Km, Td` | stabiliser (27) |
-/// | `pd3_so` | `Td` | its triple pole `(-2 + sqrt 2)/Td` |
-/// | `p2_kp` | `Ks, Td` | IPDT P gain `1/(e Ks Td)` (49) |
-pub fn builtin(name: &str, args: &[f64]) -> Option<Result<f64, String>> {
-    let arity = |n: usize| -> Result<(), String> {
-        if args.len() == n {
-            Ok(())
-        } else {
-            Err(format!(
-                "`{name}` takes {n} argument(s), got {}",
-                args.len()
-            ))
-        }
-    };
-    let err = |e: TuningError| format!("`{name}`: {e}");
-    let r = match name {
-        "qrdp_kc" => arity(2).and_then(|_| Ok(qrdp_pid(args[0], args[1]).map_err(err)?.kc)),
-        "qrdp_ti" => arity(1).and_then(|_| Ok(qrdp_pid(1.0, args[0]).map_err(err)?.ti)),
-        "qrdp_td" => arity(1).and_then(|_| Ok(qrdp_pid(1.0, args[0]).map_err(err)?.td)),
-        "qrdp_so" => arity(1).and_then(|_| Ok(qrdp_pid(1.0, args[0]).map_err(err)?.so)),
-        "qrdp_b1" => arity(0).and_then(|_| Ok(qrdp().map_err(err)?.prefilter_1().b)),
-        "qrdp_b2" => arity(0).and_then(|_| Ok(qrdp().map_err(err)?.prefilter_2().b)),
-        "qrdp_c2" => arity(0).and_then(|_| Ok(qrdp().map_err(err)?.prefilter_2().c)),
-        "qrdp_t1" => arity(1).and_then(|_| {
-            let te = args[0];
+fn tuned(name: &str, value: Result<f64, TuningError>) -> Result<f64, String> {
+    value.map_err(|e| format!("`{name}`: {e}"))
+}
+
+/// The tuning rules as functions of diagram expressions, in the order `blocksim blocks` lists
+/// them; [`register`] adds them to a registry. Their arguments are the plant's gain and dead
+/// time (the loop's `T`, the filter's `Te`); the prefilter weights take none.
+pub static FUNCTIONS: &[Function] = &[
+    Function {
+        name: "qrdp_kc",
+        arity: Arity::Exactly(2),
+        args: "Ks, T",
+        doc: "QRDP PID gain κ/(Ks T^2), eq. (35)",
+        f: |a| tuned("qrdp_kc", qrdp_pid(a[0], a[1]).map(|t| t.kc)),
+    },
+    Function {
+        name: "qrdp_ti",
+        arity: Arity::Exactly(1),
+        args: "T",
+        doc: "QRDP PID integral time τ_i T, eq. (35)",
+        f: |a| tuned("qrdp_ti", qrdp_pid(1.0, a[0]).map(|t| t.ti)),
+    },
+    Function {
+        name: "qrdp_td",
+        arity: Arity::Exactly(1),
+        args: "T",
+        doc: "QRDP PID derivative time τ_D T, eq. (35)",
+        f: |a| tuned("qrdp_td", qrdp_pid(1.0, a[0]).map(|t| t.td)),
+    },
+    Function {
+        name: "qrdp_so",
+        arity: Arity::Exactly(1),
+        args: "T",
+        doc: "the QRDP loop's quadruple pole s_o = (s_o T)/T, eq. (34)",
+        f: |a| tuned("qrdp_so", qrdp_pid(1.0, a[0]).map(|t| t.so)),
+    },
+    Function {
+        name: "qrdp_b1",
+        arity: Arity::Exactly(0),
+        args: "",
+        doc: "setpoint weight b of prefilter 1, eq. (39) (dimensionless)",
+        f: |_| tuned("qrdp_b1", qrdp().map(|q| q.prefilter_1().b)),
+    },
+    Function {
+        name: "qrdp_b2",
+        arity: Arity::Exactly(0),
+        args: "",
+        doc: "setpoint weight b of prefilter 2, eq. (41) (dimensionless)",
+        f: |_| tuned("qrdp_b2", qrdp().map(|q| q.prefilter_2().b)),
+    },
+    Function {
+        name: "qrdp_c2",
+        arity: Arity::Exactly(0),
+        args: "",
+        doc: "derivative weight c of prefilter 2, eq. (41) (dimensionless)",
+        f: |_| tuned("qrdp_c2", qrdp().map(|q| q.prefilter_2().c)),
+    },
+    Function {
+        name: "qrdp_t1",
+        arity: Arity::Exactly(1),
+        args: "Te",
+        doc: "series filter time constant T1 = 0.271 Te, eq. (42)",
+        f: |a| {
+            let te = a[0];
             if te.is_finite() && te >= 0.0 {
                 Ok(SERIES_FILTER_T1_PER_TE * te)
             } else {
-                Err(format!("`{name}`: Te = {te} must be finite and >= 0"))
+                Err(format!("`qrdp_t1`: Te = {te} must be finite and >= 0"))
             }
-        }),
-        "pd3_kp" => {
-            arity(2).and_then(|_| Ok(dipdt_pd_triple_pole(args[0], args[1]).map_err(err)?.0))
-        }
-        "pd3_kd" => {
-            arity(2).and_then(|_| Ok(dipdt_pd_triple_pole(args[0], args[1]).map_err(err)?.1))
-        }
-        "pd3_so" => arity(1).and_then(|_| Ok(dipdt_pd_triple_pole(1.0, args[0]).map_err(err)?.2)),
-        "p2_kp" => arity(2).and_then(|_| Ok(ipdt_p_double_pole(args[0], args[1]).map_err(err)?.0)),
-        _ => return None,
-    };
-    Some(r)
-}
-
-/// Names handled by [`builtin`].
-pub const BUILTIN_NAMES: &[&str] = &[
-    "qrdp_kc", "qrdp_ti", "qrdp_td", "qrdp_so", "qrdp_b1", "qrdp_b2", "qrdp_c2", "qrdp_t1",
-    "pd3_kp", "pd3_kd", "pd3_so", "p2_kp",
+        },
+    },
+    Function {
+        name: "pd3_kp",
+        arity: Arity::Exactly(2),
+        args: "Km, Td",
+        doc: "triple-pole PD stabiliser's Kp, eq. (27)",
+        f: |a| tuned("pd3_kp", dipdt_pd_triple_pole(a[0], a[1]).map(|r| r.0)),
+    },
+    Function {
+        name: "pd3_kd",
+        arity: Arity::Exactly(2),
+        args: "Km, Td",
+        doc: "triple-pole PD stabiliser's Kd, eq. (27)",
+        f: |a| tuned("pd3_kd", dipdt_pd_triple_pole(a[0], a[1]).map(|r| r.1)),
+    },
+    Function {
+        name: "pd3_so",
+        arity: Arity::Exactly(1),
+        args: "Td",
+        doc: "the PD loop's triple pole (-2 + sqrt 2)/Td, eq. (27)",
+        f: |a| tuned("pd3_so", dipdt_pd_triple_pole(1.0, a[0]).map(|r| r.2)),
+    },
+    Function {
+        name: "p2_kp",
+        arity: Arity::Exactly(2),
+        args: "Ks, Td",
+        doc: "IPDT double-pole P gain 1/(e Ks Td), eq. (49)",
+        f: |a| tuned("p2_kp", ipdt_p_double_pole(a[0], a[1]).map(|r| r.0)),
+    },
 ];
+
+/// Register the tuning rules ([`FUNCTIONS`]) as functions of diagram expressions.
+pub fn register(registry: &mut Registry) {
+    for function in FUNCTIONS {
+        registry.register_function(*function);
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -506,10 +583,17 @@ mod tests {
         assert!(multiple_dominant_pole(99).is_err());
     }
 
+    /// Call a tuning rule as an expression does: through a registry (arity checked first).
+    fn call(name: &str, args: &[f64]) -> Option<Result<f64, String>> {
+        let mut registry = Registry::new();
+        register(&mut registry);
+        registry.functions().call(name, args)
+    }
+
     #[test]
-    fn builtins() {
+    fn registered_functions() {
         let q = qrdp().unwrap();
-        let v = |n: &str, a: &[f64]| builtin(n, a).unwrap().unwrap();
+        let v = |n: &str, a: &[f64]| call(n, a).unwrap().unwrap();
         assert!((v("qrdp_kc", &[1.0, 0.8]) - q.kappa / 0.64).abs() < 1e-14);
         assert!((v("qrdp_ti", &[0.8]) - q.tau_i * 0.8).abs() < 1e-13);
         assert!((v("qrdp_td", &[0.8]) - q.tau_d * 0.8).abs() < 1e-13);
@@ -522,12 +606,29 @@ mod tests {
         assert!(close(v("pd3_kd", &[1.0, 1.0]), 0.4612, 4));
         assert!((v("pd3_so", &[1.0]) - (2f64.sqrt() - 2.0)).abs() < 1e-14);
         assert!((v("p2_kp", &[1.0, 1.0]) - (-1.0f64).exp()).abs() < 1e-15);
-        assert!(builtin("sin", &[1.0]).is_none());
-        assert!(builtin("qrdp_kc", &[1.0]).unwrap().is_err());
-        assert!(builtin("qrdp_kc", &[0.0, 1.0]).unwrap().is_err());
-        assert!(builtin("qrdp_t1", &[f64::NAN]).unwrap().is_err());
-        for n in BUILTIN_NAMES {
-            assert!(builtin(n, &[]).is_some());
+        // The built-in math functions stay the engine's.
+        assert_eq!(call("sin", &[0.0]), Some(Ok(0.0)));
+        assert_eq!(call("nope", &[]), None);
+        assert_eq!(
+            call("qrdp_kc", &[1.0]),
+            Some(Err(
+                "wrong number of arguments to 'qrdp_kc': expected 2, got 1".to_string()
+            ))
+        );
+        let e = call("qrdp_kc", &[0.0, 1.0]).unwrap().unwrap_err();
+        assert!(e.starts_with("`qrdp_kc`: `Ks` = 0 is invalid"), "{e}");
+        assert!(call("qrdp_t1", &[f64::NAN]).unwrap().is_err());
+        for f in FUNCTIONS {
+            assert!(
+                !f.doc.is_empty()
+                    && f.args.split(", ").filter(|a| !a.is_empty()).count()
+                        == match f.arity {
+                            Arity::Exactly(k) => k,
+                            _ => usize::MAX,
+                        },
+                "{}",
+                f.name
+            );
         }
     }
 }
