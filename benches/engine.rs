@@ -10,8 +10,8 @@ use std::path::PathBuf;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 use blocksim_engine::compile::compile_file;
-use blocksim_engine::record::NullRecorder;
-use blocksim_engine::sim::simulate_with;
+use blocksim_engine::run::record::NullRecorder;
+use blocksim_engine::run::sim::simulate_with;
 
 fn fixture() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("benches/fixtures/fig03_flat.yaml")

@@ -8,9 +8,9 @@ use std::path::PathBuf;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 use blocksim_engine::compile::compile_file;
-use blocksim_engine::options::SolverKind;
-use blocksim_engine::record::NullRecorder;
-use blocksim_engine::sim::simulate_with;
+use blocksim_engine::compile::options::SolverKind;
+use blocksim_engine::run::record::NullRecorder;
+use blocksim_engine::run::sim::simulate_with;
 
 fn stiff(c: &mut Criterion) {
     let registry = blocksim::registry();

@@ -18,7 +18,7 @@
 use std::path::PathBuf;
 
 use blocksim_engine::compile::compile_file;
-use blocksim_engine::freq::{self, Complex};
+use blocksim_engine::linear::freq::{self, Complex};
 use blocksim_engine::linear::{self, InputPoint, Linearization};
 use plotters::prelude::*;
 

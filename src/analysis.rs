@@ -1,6 +1,6 @@
 //! `blocksim freq` and `blocksim linearize`: the command-line side of linear analysis.
 //!
-//! The numerics live in the engine ([`blocksim_engine::linear`], [`blocksim_engine::freq`]):
+//! The numerics live in the engine ([`blocksim_engine::linear`], [`blocksim_engine::linear::freq`]):
 //! a diagram is linearized at an operating point (its initial state, or the state a run reaches
 //! at `--at T`), every transport delay stays an exact `e^(-sD)`, and responses are evaluated
 //! exactly at `s = jω`. This module parses the options, picks the input points and outputs,
@@ -23,7 +23,7 @@ use clap::Args;
 
 use plotters::prelude::*;
 
-use blocksim_engine::freq::{self, Complex, Crossing, FreqResponse, LoopMeasures, Peak};
+use blocksim_engine::linear::freq::{self, Complex, Crossing, FreqResponse, LoopMeasures, Peak};
 use blocksim_engine::linear::{self, json_string, BlockMode, InputPoint, Linearization};
 
 use crate::{figure, output};

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use blocksim_engine::expr::Function;
+use blocksim_engine::load::expr::Function;
 use blocksim_engine::registry::BlockType;
 
 /// The page for these types and functions, in the order given.

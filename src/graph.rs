@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use blocksim_engine::compile::Model;
-use blocksim_engine::spec::{DiagramSpec, Value};
+use blocksim_engine::load::spec::{DiagramSpec, Value};
 
 use crate::output;
 
@@ -222,7 +222,7 @@ fn show_value(v: &Value) -> String {
 
 fn parse_spec(file: &Path) -> Option<DiagramSpec> {
     let text = std::fs::read_to_string(file).ok()?;
-    blocksim_engine::yaml::parse_diagram(&text).ok()
+    blocksim_engine::load::yaml::parse_diagram(&text).ok()
 }
 
 impl BlockGraph {

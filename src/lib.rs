@@ -30,8 +30,8 @@ pub mod metrics;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
+use blocksim_engine::load::source::FileSystem;
 use blocksim_engine::registry::Registry;
-use blocksim_engine::source::FileSystem;
 
 /// The `--lib-path` directories of this process's command line (set once by the CLI).
 static LIB_PATH: OnceLock<Vec<PathBuf>> = OnceLock::new();

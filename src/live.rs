@@ -8,8 +8,8 @@ use std::rc::Rc;
 use clap::{Args, Subcommand};
 
 use blocksim_engine::block::BlockError;
-use blocksim_engine::sim::RunHook;
-use blocksim_engine::spec::DiagramSpec;
+use blocksim_engine::load::spec::DiagramSpec;
+use blocksim_engine::run::sim::RunHook;
 use blocksim_hw::realtime::{OverrunPolicy, Pacer};
 
 /// Options of `run` that make it live.

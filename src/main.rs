@@ -9,10 +9,10 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 
 use blocksim::registry;
+use blocksim_engine::compile::options::SolverKind;
 use blocksim_engine::compile::{compile_from, Model};
-use blocksim_engine::options::SolverKind;
-use blocksim_engine::record::CsvRecorder;
-use blocksim_engine::sim;
+use blocksim_engine::run::record::CsvRecorder;
+use blocksim_engine::run::sim;
 
 mod analysis;
 mod block_docs;
@@ -241,7 +241,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             &|spec| {
                 rig.apply(spec);
                 // The budgets as if the file said so: the checks at compile time see them.
-                use blocksim_engine::spec::Value;
+                use blocksim_engine::load::spec::Value;
                 if let Some(n) = args.max_steps {
                     spec.simulation.max_steps = Some(Value::Number(n.max(1) as f64));
                 }
@@ -434,7 +434,7 @@ fn print_stats(
 fn run_options(
     model: &Model,
     args: &RunArgs,
-) -> Result<blocksim_engine::options::SimOptions, String> {
+) -> Result<blocksim_engine::compile::options::SimOptions, String> {
     let mut options = model.options.clone();
     if let Some(stop) = args.stop {
         options.stop = stop;

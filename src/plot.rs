@@ -17,11 +17,11 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use blocksim_engine::compile::options::SimOptions;
 use blocksim_engine::compile::Model;
-use blocksim_engine::options::SimOptions;
-use blocksim_engine::record::{CsvRecorder, MemoryRecorder, Recorder};
-use blocksim_engine::sim;
-use blocksim_engine::spec::{PanelSpec, PlotSpec};
+use blocksim_engine::load::spec::{PanelSpec, PlotSpec};
+use blocksim_engine::run::record::{CsvRecorder, MemoryRecorder, Recorder};
+use blocksim_engine::run::sim;
 
 use crate::{figure, output};
 

@@ -24,8 +24,8 @@ use rayon::prelude::*;
 
 use blocksim::metrics::{parse_metric, MetricSpec};
 use blocksim_engine::compile::compile_from;
-use blocksim_engine::record::MemoryRecorder;
-use blocksim_engine::sim;
+use blocksim_engine::run::record::MemoryRecorder;
+use blocksim_engine::run::sim;
 
 use crate::output::write_atomically;
 
@@ -511,7 +511,7 @@ pub fn parse_csv(text: &str) -> Result<Vec<Vec<String>>, String> {
 fn top_params(file: &Path) -> Result<Vec<String>, String> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| format!("{}: cannot read: {e}", file.display()))?;
-    match blocksim_engine::yaml::parse_diagram(&text) {
+    match blocksim_engine::load::yaml::parse_diagram(&text) {
         Ok(spec) => Ok(spec.params.keys().cloned().collect()),
         // Not a diagram: no run could succeed; the loader words the error (with its location).
         Err(e) => Err(match compile_file(file, &[], &blocksim::registry()) {

@@ -145,7 +145,7 @@ pub fn wait_for_stop() {
 /// the returned feed.
 pub fn live(
     title: String,
-    plot: Option<blocksim_engine::spec::PlotSpec>,
+    plot: Option<blocksim_engine::load::spec::PlotSpec>,
 ) -> Result<(blocksim_view::ViewServer, blocksim_view::LiveFeed), String> {
     let (server, feed) = blocksim_view::live(title, plot, blocksim_view::ViewOptions::default())
         .map_err(|e| e.to_string())?;

@@ -10,10 +10,10 @@
 
 mod support;
 
-use blocksim_engine::freq::Complex;
+use blocksim_engine::linear::freq::Complex;
 use blocksim_engine::linear::{self, InputPoint, Linearization};
-use blocksim_engine::record::MemoryRecorder;
-use blocksim_engine::sim::simulate;
+use blocksim_engine::run::record::MemoryRecorder;
+use blocksim_engine::run::sim::simulate;
 use support::{compile, run, run_err};
 
 type C = Complex<f64>;

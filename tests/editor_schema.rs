@@ -42,7 +42,7 @@ fn validator() -> jsonschema::Validator {
 /// The schema's complaints about a YAML text, as `instance path: message`; `None` when the text
 /// is not YAML at all.
 fn complaints(validator: &jsonschema::Validator, yaml: &str) -> Option<Vec<String>> {
-    let instance = blocksim_engine::yaml::to_json(yaml).ok()?;
+    let instance = blocksim_engine::load::yaml::to_json(yaml).ok()?;
     Some(
         validator
             .iter_errors(&instance)

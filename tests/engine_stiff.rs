@@ -5,12 +5,12 @@ mod support;
 
 use blocksim_engine::block::{Block, Ports};
 use blocksim_engine::compile::compile_str;
-use blocksim_engine::delay::Side;
-use blocksim_engine::jacobian::{JacobianSource, JacobianWork};
-use blocksim_engine::record::MemoryRecorder;
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError};
-use blocksim_engine::sim::{simulate, System};
-use blocksim_engine::solver::Problem;
+use blocksim_engine::run::delay::Side;
+use blocksim_engine::run::jacobian::{JacobianSource, JacobianWork};
+use blocksim_engine::run::record::MemoryRecorder;
+use blocksim_engine::run::sim::{simulate, System};
+use blocksim_engine::run::solver::Problem;
 use support::{max_error, run};
 
 /// The two-pole step `1/((s + 1)(ε s + 1))`, `ε = 1e-5`: with `y(0) = y'(0) = 0`, partial

@@ -8,8 +8,8 @@ mod support;
 use std::path::PathBuf;
 
 use blocksim_engine::compile::compile_file;
-use blocksim_engine::record::{MemoryRecorder, Recorder};
-use blocksim_engine::sim::{simulate, RunStats};
+use blocksim_engine::run::record::{MemoryRecorder, Recorder};
+use blocksim_engine::run::sim::{simulate, RunStats};
 use proptest::prelude::*;
 use support::{compile, max_error, run};
 

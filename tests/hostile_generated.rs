@@ -14,9 +14,9 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use blocksim_engine::compile::compile_file;
-use blocksim_engine::record::NullRecorder;
 use blocksim_engine::registry::Registry;
-use blocksim_engine::sim::simulate_with;
+use blocksim_engine::run::record::NullRecorder;
+use blocksim_engine::run::sim::simulate_with;
 use proptest::prelude::*;
 
 /// Values a parameter may get, as YAML text.
@@ -415,7 +415,7 @@ proptest! {
 /// A recorder that only counts rows (memory must not grow with the horizon either way).
 struct CountingRecorder(usize);
 
-impl blocksim_engine::record::Recorder for CountingRecorder {
+impl blocksim_engine::run::record::Recorder for CountingRecorder {
     fn start(&mut self, _names: &[String]) -> std::io::Result<()> {
         Ok(())
     }

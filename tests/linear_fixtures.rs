@@ -6,10 +6,10 @@
 use std::path::PathBuf;
 
 use blocksim_engine::compile::{compile_file, Model};
-use blocksim_engine::freq::{self, Complex};
+use blocksim_engine::linear::freq::{self, Complex};
 use blocksim_engine::linear::{self, InputPoint, LinearError, Linearization};
-use blocksim_engine::record::MemoryRecorder;
-use blocksim_engine::sim::simulate;
+use blocksim_engine::run::record::MemoryRecorder;
+use blocksim_engine::run::sim::simulate;
 use proptest::prelude::*;
 
 type C = Complex<f64>;

@@ -11,9 +11,9 @@
 //! ωTd ~ 1e3: 3e-9 and 1e-10). The closed forms are evaluated without cancellation
 //! (`(1 + To s)^n - (1 + b1 s + b2 s^2) e^(-Td s)` by its Taylor series at small `|s|`).
 
-use blocksim_engine::freq::Complex;
+use blocksim_engine::linear::freq::Complex;
 use blocksim_engine::linear::{InputPoint, Linearization};
-use blocksim_engine::series::niy_coefficients;
+use blocksim_engine::load::series::niy_coefficients;
 use proptest::prelude::*;
 
 mod common;
@@ -312,7 +312,7 @@ fn fig03_loop_at_the_plant_input() {
     // Opened at the controller output: L = C_s P (the rest is decoupled), so
     // 1/(1 + L) is the stabilizer's sensitivity; with (27) the loop has a triple real pole.
     let l = lin("fig03_rm_dtc_dipdt.yaml", &[]);
-    let ls = blocksim_engine::freq::loop_transfer(&l, "ctrl.u").unwrap();
+    let ls = blocksim_engine::linear::freq::loop_transfer(&l, "ctrl.u").unwrap();
     let (td, ks) = (0.4, 1.0);
     let (kp, kd, tfd) = (0.0791 / (ks * td * td), 0.4612 / (ks * td), td / 2.0);
     for &w in &[0.05, 0.5, 2.0, 8.0] {

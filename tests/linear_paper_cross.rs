@@ -4,11 +4,11 @@
 //! response predicts.
 
 use blocksim_engine::compile::compile_file_with;
-use blocksim_engine::freq::Complex;
+use blocksim_engine::linear::freq::Complex;
 use blocksim_engine::linear::InputPoint;
-use blocksim_engine::record::MemoryRecorder;
-use blocksim_engine::sim::simulate;
-use blocksim_engine::spec::{BlockSpec, Inputs, Value};
+use blocksim_engine::load::spec::{BlockSpec, Inputs, Value};
+use blocksim_engine::run::record::MemoryRecorder;
+use blocksim_engine::run::sim::simulate;
 use proptest::prelude::*;
 
 mod common;
@@ -77,7 +77,7 @@ fn fig03_sine_matches_the_frequency_response() {
             .unwrap();
         let h = sys.eval(C::new(0.0, omega)).unwrap()[(0, 0)];
 
-        let edit = |spec: &mut blocksim_engine::spec::DiagramSpec| {
+        let edit = |spec: &mut blocksim_engine::load::spec::DiagramSpec| {
             // Only the figure file's `d_i` step (the plant subsystem has an inport of that name).
             if let Some(b) = spec.blocks.get_mut("d_i").filter(|b| b.kind == "step") {
                 let mut sine = BlockSpec {

@@ -44,7 +44,7 @@ use std::process::Command;
 
 use blocksim_engine::block::{Block, InternalDelay, LinearModel, ModelState, Ports};
 use blocksim_engine::compile::compile_file;
-use blocksim_engine::freq::Complex;
+use blocksim_engine::linear::freq::Complex;
 use blocksim_engine::linear::{self, InputPoint, LinearError, Linearization};
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind};
 use serde_json::Value as Json;

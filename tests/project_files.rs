@@ -20,7 +20,7 @@ fn every_manifest_states_the_licence() {
         root.contains("license.workspace = true"),
         "the blocksim package inherits it"
     );
-    for member in ["engine", "blocks", "hw"] {
+    for member in ["engine", "blocks", "hw", "paper"] {
         let m = read(&format!("{member}/Cargo.toml"));
         assert!(
             m.contains("license.workspace = true"),
@@ -64,4 +64,139 @@ fn the_readme_installs_blocksim_on_path() {
     assert!(read(".ci/run")
         .trim_end()
         .ends_with("cargo test --workspace --release"));
+}
+
+/// The engine's top-level modules (`load`, `compile`, `run`, `linear`, the root files) and the
+/// ones each imports through `crate::` paths in its code (comments and test modules left out).
+fn engine_module_imports() -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>>
+{
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("engine/src");
+    let mut imports =
+        std::collections::BTreeMap::<String, std::collections::BTreeSet<String>>::new();
+    let mut pending = vec![root.clone()];
+    while let Some(dir) = pending.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                pending.push(path);
+                continue;
+            }
+            if path.extension().is_none_or(|e| e != "rs") {
+                continue;
+            }
+            let relative = path.strip_prefix(&root).unwrap();
+            let first = relative
+                .components()
+                .next()
+                .unwrap()
+                .as_os_str()
+                .to_string_lossy();
+            let module = first.trim_end_matches(".rs").to_string();
+            if module == "lib" {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            let code_end = text.find("#[cfg(test)]\nmod tests").unwrap_or(text.len());
+            let code: String = text[..code_end]
+                .lines()
+                .map(|l| l.split("//").next().unwrap())
+                .collect::<Vec<_>>()
+                .join("\n");
+            let targets = imports.entry(module.clone()).or_default();
+            for (at, _) in code.match_indices("crate::") {
+                let rest = &code[at + "crate::".len()..];
+                let names: Vec<&str> = if let Some(group) = rest.strip_prefix('{') {
+                    // `crate::{a, b::c}`: the first segment of each item.
+                    group[..group.find('}').unwrap_or(group.len())]
+                        .split(',')
+                        .map(|item| item.trim().split("::").next().unwrap())
+                        .collect()
+                } else {
+                    vec![rest
+                        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                        .next()
+                        .unwrap()]
+                };
+                for name in names {
+                    if !name.is_empty()
+                        && name != module
+                        && name.chars().all(|c| c.is_ascii_lowercase() || c == '_')
+                    {
+                        targets.insert(name.to_string());
+                    }
+                }
+            }
+        }
+    }
+    imports
+}
+
+/// A cycle in `graph` as a path `a -> b -> ... -> a`, if there is one (iterative DFS).
+fn find_cycle(
+    graph: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+) -> Option<Vec<String>> {
+    // 0 unvisited, 1 on the stack, 2 done.
+    let mut state = std::collections::BTreeMap::<&str, u8>::new();
+    for start in graph.keys() {
+        if state.get(start.as_str()).copied().unwrap_or(0) != 0 {
+            continue;
+        }
+        let mut stack: Vec<(&str, Vec<&str>)> =
+            vec![(start, graph[start].iter().map(String::as_str).collect())];
+        state.insert(start, 1);
+        while let Some((node, next)) = stack.last_mut() {
+            let node = *node;
+            match next.pop() {
+                Some(n) => match state.get(n).copied().unwrap_or(0) {
+                    0 => {
+                        state.insert(n, 1);
+                        let succ = graph
+                            .get(n)
+                            .map(|s| s.iter().map(String::as_str).collect())
+                            .unwrap_or_default();
+                        stack.push((n, succ));
+                    }
+                    1 => {
+                        let from = stack.iter().position(|(m, _)| *m == n).unwrap();
+                        let mut cycle: Vec<String> =
+                            stack[from..].iter().map(|(m, _)| m.to_string()).collect();
+                        cycle.push(n.to_string());
+                        return Some(cycle);
+                    }
+                    _ => {}
+                },
+                None => {
+                    state.insert(node, 2);
+                    stack.pop();
+                }
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn the_engine_modules_import_each_other_without_a_cycle() {
+    let imports = engine_module_imports();
+    // The stages are there and point one way: run reads compile, compile reads load.
+    for (module, reads) in [("compile", "load"), ("run", "compile"), ("linear", "run")] {
+        assert!(
+            imports[module].contains(reads),
+            "{module} -> {reads}: {imports:?}"
+        );
+    }
+    if let Some(cycle) = find_cycle(&imports) {
+        panic!(
+            "the engine's modules import in a cycle: {}\n{imports:?}",
+            cycle.join(" -> ")
+        );
+    }
+    // The detector itself finds a cycle when there is one.
+    let mut with_cycle = imports.clone();
+    with_cycle
+        .get_mut("load")
+        .unwrap()
+        .insert("run".to_string());
+    let cycle = find_cycle(&with_cycle).expect("load -> run -> compile -> load");
+    assert_eq!(cycle.first(), cycle.last());
 }

@@ -18,7 +18,7 @@ fn held(f: impl Fn(f64) -> f64, ts: f64) -> impl Fn(f64) -> f64 {
 }
 
 fn assert_column(
-    rec: &blocksim_engine::record::MemoryRecorder,
+    rec: &blocksim_engine::run::record::MemoryRecorder,
     name: &str,
     exact: impl Fn(f64) -> f64,
 ) {

@@ -8,7 +8,7 @@ use blocksim_engine::linear::{self, InputPoint, Linearization};
 use support::{compile, run};
 
 fn check(
-    rec: &blocksim_engine::record::MemoryRecorder,
+    rec: &blocksim_engine::run::record::MemoryRecorder,
     name: &str,
     tol: f64,
     f: impl Fn(f64) -> f64,

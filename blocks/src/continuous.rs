@@ -2,11 +2,11 @@
 //! `transport_delay`.
 
 use blocksim_engine::block::{Block, LinearModel, Ports, TransportDelay};
+use blocksim_engine::load::spec::Value;
+use blocksim_engine::load::tf::TransferFunction;
 use blocksim_engine::registry::{
     value_to_number, BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry,
 };
-use blocksim_engine::spec::Value;
-use blocksim_engine::tf::TransferFunction;
 
 use crate::util::{non_negative, not_nan, numbered};
 

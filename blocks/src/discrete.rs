@@ -34,8 +34,8 @@
 use blocksim_engine::block::{
     Block, BlockError, InternalDelay, LinearModel, ModelState, Ports, SampleTime,
 };
+use blocksim_engine::load::tf::TransferFunction;
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
-use blocksim_engine::tf::TransferFunction;
 
 use crate::continuous::{matrix_field, required_matrix, StateSpace};
 use crate::util::{not_nan, numbered, ordered_limits, positive};
@@ -738,7 +738,7 @@ mod tests {
     #[test]
     fn feedthrough_only_where_the_output_reads_u_at_the_hit() {
         let tf = |num: &[f64], den: &[f64]| {
-            let g = blocksim_engine::tf::from_coefficients(num, den).unwrap();
+            let g = blocksim_engine::load::tf::from_coefficients(num, den).unwrap();
             DiscreteLinear::transfer_function(&g, sample(0.1))
         };
         // 0.5/(z - 0.5) is strictly proper; (2z - 0.5)/(z - 0.25) has D = 2.

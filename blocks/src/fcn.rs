@@ -1,5 +1,5 @@
 //! `fcn`: an expression of the inputs `u1..un` and the diagram's parameters, in the engine's
-//! expression language ([`blocksim_engine::expr`]), like Simulink's Fcn block.
+//! expression language ([`blocksim_engine::load::expr`]), like Simulink's Fcn block.
 //!
 //! At build time the parsed expression is compiled into a tree whose names are resolved:
 //! `u1..un` become input slots, parameters and `pi`/`e` become numbers, and any call whose
@@ -21,7 +21,7 @@
 //! over the tree (the corners in their current modes).
 
 use blocksim_engine::block::{Block, LinearModel, Ports};
-use blocksim_engine::expr::{self, BinOp, Expr, Scope};
+use blocksim_engine::load::expr::{self, BinOp, Expr, Scope};
 use blocksim_engine::registry::{
     describe_expr_error, BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry,
 };

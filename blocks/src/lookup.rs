@@ -13,8 +13,8 @@
 //! from the input itself until the next event (see [`crate::discontinuities`]).
 
 use blocksim_engine::block::{Block, LinearModel, Ports};
+use blocksim_engine::load::spec::Value;
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
-use blocksim_engine::spec::Value;
 
 use crate::util::static_model;
 

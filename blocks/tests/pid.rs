@@ -7,7 +7,7 @@ mod common;
 use blocksim_engine::block::Block;
 use common::*;
 
-fn pid(fields: &[(&str, blocksim_engine::spec::Value)]) -> Box<dyn Block> {
+fn pid(fields: &[(&str, blocksim_engine::load::spec::Value)]) -> Box<dyn Block> {
     build("pid", fields).unwrap_or_else(|e| panic!("{e:?}"))
 }
 

@@ -7,7 +7,7 @@ use std::collections::HashSet;
 
 use blocksim_blocks::standard_registry;
 use blocksim_engine::block::{Block, TransportDelay};
-use blocksim_engine::spec::Value;
+use blocksim_engine::load::spec::Value;
 use common::*;
 
 const NAMES: [&str; 40] = [

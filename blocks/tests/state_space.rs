@@ -4,7 +4,7 @@
 mod common;
 
 use blocksim_engine::block::Block;
-use blocksim_engine::spec::Value;
+use blocksim_engine::load::spec::Value;
 use common::*;
 
 fn ss(fields: &[(&str, Value)]) -> Box<dyn Block> {

@@ -5,7 +5,7 @@ mod common;
 
 use blocksim_blocks::continuous::TransferFcn;
 use blocksim_engine::block::Block;
-use blocksim_engine::tf::{Poly, TransferFunction};
+use blocksim_engine::load::tf::{Poly, TransferFunction};
 use common::*;
 use proptest::prelude::*;
 

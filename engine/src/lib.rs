@@ -11,7 +11,9 @@
 //! search path, [`MemorySource`] for files held in memory), with the block types of a
 //! [`Registry`] (the `blocksim` crate's `registry()` has every shipped one, and its crate
 //! documentation runs the paper's Fig. 3 loop from a string). New block types implement
-//! [`Block`] (its [`Ports`], [`SampleTime`]) and register a [`BlockType`]. Results come as a
+//! [`Block`] (its [`Ports`], [`SampleTime`]) and register a [`BlockType`]; numeric functions
+//! diagram expressions may call are a [`Function`] (its [`Arity`]) given to
+//! [`Registry::register_function`]. Results come as a
 //! [`MemoryRecorder`] or through any [`Recorder`]; failures as an [`Error`] naming the file,
 //! line, block and port. The modules stay public for the CLI and the analyses; their items are
 //! not all meant for hosts.
@@ -25,26 +27,17 @@ pub mod compile;
 pub mod error;
 pub mod linear;
 pub mod load;
-pub mod registry;
+/// The block registry, where block authors register their types: [`load::registry`].
+pub use load::registry;
 pub mod run;
 pub mod schema;
 pub mod simulation;
 pub mod suggest;
 
-// The paths these modules had before the engine was split into stage folders; code outside the
-// engine (the CLI, blocks, hw, tests, benches, fuzz targets) still uses them.
-#[doc(hidden)]
-pub use compile::options;
-#[doc(hidden)]
-pub use linear::{freq, series, tf};
-#[doc(hidden)]
-pub use load::{expr, params, source, spec, yaml};
-#[doc(hidden)]
-pub use run::{auto, delay, jacobian, record, rosenbrock, sim, solver};
-
 pub use block::{Block, Ports, SampleTime};
 pub use compile::Model;
 pub use error::{Error, Result};
+pub use load::expr::{Arity, Function, Functions};
 pub use load::source::{DiagramSource, FileSystem, MemorySource};
 pub use registry::{BlockType, Registry};
 pub use run::record::{MemoryRecorder, Recorder};

@@ -15,8 +15,8 @@ use crate::compile::{self, Model, STRING_DIAGRAM};
 use crate::error::Result;
 use crate::linear::{self, Linearization};
 use crate::load;
+use crate::load::registry::Registry;
 use crate::load::source::{DiagramSource, MemorySource};
-use crate::registry::Registry;
 use crate::run::record::MemoryRecorder;
 use crate::run::sim::{self, RunHook, RunStats};
 
@@ -220,13 +220,13 @@ impl Simulation {
         let Ok(text) = self.source.read(&self.path) else {
             return Vec::new();
         };
-        let Ok(spec) = crate::yaml::parse_diagram(&text) else {
+        let Ok(spec) = crate::load::yaml::parse_diagram(&text) else {
             return Vec::new();
         };
         spec.params
             .iter()
             .filter_map(|(name, value)| {
-                let range = crate::params::declared_range(name, value).ok()??;
+                let range = crate::load::params::declared_range(name, value).ok()??;
                 Some((name.clone(), range))
             })
             .collect()
@@ -239,7 +239,7 @@ impl Simulation {
     }
 
     /// The diagram's `plot:` section, if it has one.
-    pub fn plot(&self) -> Option<&crate::spec::PlotSpec> {
+    pub fn plot(&self) -> Option<&crate::load::spec::PlotSpec> {
         self.model.plot.as_ref()
     }
 

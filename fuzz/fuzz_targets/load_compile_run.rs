@@ -16,9 +16,9 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use blocksim_engine::compile::compile_from;
-use blocksim_engine::record::NullRecorder;
+use blocksim_engine::run::record::NullRecorder;
 use blocksim_engine::registry::Registry;
-use blocksim_engine::sim::simulate_with;
+use blocksim_engine::run::sim::simulate_with;
 use blocksim_engine::MemorySource;
 use libfuzzer_sys::fuzz_target;
 

@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use blocksim_engine::spec::{DiagramSpec, Value};
+use blocksim_engine::load::spec::{DiagramSpec, Value};
 
 use crate::error::{HwError, Result};
 use crate::protocol::Protocol;
@@ -313,7 +313,7 @@ pub fn parse_speed(s: &str) -> Result<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use blocksim_engine::spec::BlockSpec;
+    use blocksim_engine::load::spec::BlockSpec;
 
     #[test]
     fn rig_override_touches_only_tom1a_blocks() {

@@ -12,7 +12,7 @@
 //! calibration of each quantity (an expression of `raw`) are configuration; the defaults
 //! are the drivers' (see `hw/PROTOCOL.md`, "The udaq28lt dialect").
 
-use blocksim_engine::expr::{self, Expr, Functions, Scope};
+use blocksim_engine::load::expr::{self, Expr, Functions, Scope};
 
 use crate::error::{HwError, Result};
 

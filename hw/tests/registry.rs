@@ -1,8 +1,8 @@
 //! Registration and construction from diagram fields, as the loader does it.
 
-use blocksim_engine::expr::Scope;
+use blocksim_engine::load::expr::Scope;
+use blocksim_engine::load::spec::Value;
 use blocksim_engine::registry::{BlockArgs, Registry};
-use blocksim_engine::spec::Value;
 use indexmap::IndexMap;
 
 fn build(

@@ -46,8 +46,7 @@
 
 use std::sync::OnceLock;
 
-use blocksim_engine::expr::{Arity, Function};
-use blocksim_engine::Registry;
+use blocksim_engine::{Arity, Function, Registry};
 
 /// Errors of the tuning functions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use blocksim_engine::compile::compile_file;
-use blocksim_engine::record::MemoryRecorder;
-use blocksim_engine::sim::{simulate, RunStats};
+use blocksim_engine::run::record::MemoryRecorder;
+use blocksim_engine::run::sim::{simulate, RunStats};
 
 /// The path of a shipped diagram, e.g. `diagram("fig03_rm_dtc_dipdt.yaml")`.
 pub fn diagram(name: &str) -> PathBuf {

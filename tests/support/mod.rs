@@ -10,8 +10,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use blocksim_engine::compile::{compile_file, compile_str, Model};
 use blocksim_engine::error::Error;
-use blocksim_engine::record::MemoryRecorder;
-use blocksim_engine::sim::{simulate, RunStats};
+use blocksim_engine::run::record::MemoryRecorder;
+use blocksim_engine::run::sim::{simulate, RunStats};
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
 static REMOVE_AT_EXIT: std::sync::Once = std::sync::Once::new();

@@ -65,7 +65,7 @@ impl Default for ViewOptions {
             family: None,
             bode: None,
             loop_at: None,
-            omegas: blocksim_engine::freq::log_space(1e-3, 1e2, 300).unwrap_or_default(),
+            omegas: blocksim_engine::linear::freq::log_space(1e-3, 1e2, 300).unwrap_or_default(),
         }
     }
 }
@@ -87,7 +87,7 @@ pub fn view(
 /// without one) fill with the rows recorded into the returned [`LiveFeed`] as they arrive.
 pub fn live(
     title: String,
-    plot: Option<blocksim_engine::spec::PlotSpec>,
+    plot: Option<blocksim_engine::load::spec::PlotSpec>,
     options: ViewOptions,
 ) -> Result<(ViewServer, LiveFeed), ViewError> {
     server::start_live(title, plot, options)

@@ -121,7 +121,7 @@ pub(crate) fn start_view(
 
 pub(crate) fn start_live(
     title: String,
-    plot: Option<blocksim_engine::spec::PlotSpec>,
+    plot: Option<blocksim_engine::load::spec::PlotSpec>,
     options: ViewOptions,
 ) -> Result<(ViewServer, LiveFeed), ViewError> {
     let listener = bind(&options)?;

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use blocksim_engine::freq;
+use blocksim_engine::linear::freq;
 use blocksim_engine::linear::InputPoint;
 use blocksim_engine::{FileSystem, Registry, Simulation};
 use notify::{RecursiveMode, Watcher};

@@ -4,9 +4,9 @@
 #![allow(dead_code)]
 
 use blocksim_engine::block::Block;
-use blocksim_engine::expr::Scope;
+use blocksim_engine::load::expr::Scope;
+use blocksim_engine::load::spec::{BlockSpec, Inputs, Value};
 use blocksim_engine::registry::{BlockArgs, BuildError, Registry};
-use blocksim_engine::spec::{BlockSpec, Inputs, Value};
 
 pub fn n(x: f64) -> Value {
     Value::Number(x)

@@ -20,9 +20,9 @@ use crate::block::{Block, Ports, SampleTime};
 use crate::compile::options::SimOptions;
 use crate::error::{Error, Location, Result};
 use crate::load::expr::Scope;
+use crate::load::registry::Registry;
 use crate::load::spec::PlotSpec;
 use crate::load::{self, Diagram, SignalRef};
-use crate::registry::Registry;
 
 /// What the run loop needs to know about a transport delay.
 #[derive(Clone, Debug)]

@@ -2,9 +2,9 @@
 
 use crate::error::{Error, Location, Result};
 use crate::load::expr::Scope;
+use crate::load::registry::value_to_number;
 use crate::load::spec::{SimulationSpec, Value};
 use crate::load::yaml::SourceMap;
-use crate::registry::value_to_number;
 use crate::suggest::did_you_mean;
 
 /// Which integration method.

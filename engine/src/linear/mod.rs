@@ -2,14 +2,14 @@
 //!
 //! This folder owns the linearisation at an operating point ([`linearize`]: each block's
 //! linear model assembled into one system with its transport delays kept exact, and the
-//! `linearize --json` writer), frequency responses and loop measures on top of it ([`freq`]),
-//! rational transfer functions in `s` ([`tf`], also what a block's `tf:` parameter is
-//! evaluated to) and truncated power series for the paper's dead-time identities ([`series`]).
-//! The items of [`linearize`] are re-exported here, so `linear::Linearization` is the path.
+//! `linearize --json` writer) and frequency responses and loop measures on top of it
+//! ([`freq`]). The rational transfer functions in `s` a block's `tf:` parameter is evaluated to,
+//! and the power series of the paper's dead-time identities, are the loader's
+//! ([`crate::load::tf`], [`crate::load::series`]): this stage reads them, the loader cannot
+//! depend on it. The items of [`linearize`] are re-exported here, so `linear::Linearization` is
+//! the path.
 
 pub mod freq;
 pub mod linearize;
-pub mod series;
-pub mod tf;
 
 pub use linearize::*;

@@ -13,10 +13,10 @@ use crate::block::{Block, Ports};
 use crate::error::{Error, Location, Result};
 use crate::load::expr::{Functions, Scope};
 use crate::load::params;
+use crate::load::registry::{value_to_number, BlockArgs, BlockType, ParamDoc, ParamKind, Registry};
 use crate::load::source::{DiagramSource, FileSystem};
 use crate::load::spec::{BlockSpec, DiagramSpec, Inputs, PlotSpec, SimulationSpec, Value};
 use crate::load::yaml::{self, SourceMap};
-use crate::registry::{value_to_number, BlockArgs, BlockType, ParamDoc, ParamKind, Registry};
 use crate::suggest::did_you_mean;
 
 /// How deep subsystems may nest (a guard against runaway recursion through distinct files).
@@ -108,7 +108,7 @@ pub fn register_structural(registry: &mut Registry) {
                 doc: "values for the file's params, evaluated in the including file's scope",
             },
         ],
-        build: |_| Err(crate::registry::BuildError::new("handled by the loader")),
+        build: |_| Err(crate::load::registry::BuildError::new("handled by the loader")),
     });
 }
 

@@ -1,7 +1,7 @@
 //! Parameter expressions: parse once, evaluate against a scope of named numbers.
 //!
 //! Diagram files let any numeric field be an expression (`b1: 4*To + Td`), and transfer
-//! functions are written as rational expressions in `s` (see [`crate::linear::tf`], which evaluates the
+//! functions are written as rational expressions in `s` (see [`crate::load::tf`], which evaluates the
 //! same [`Expr`] tree over polynomials). The parser is a small hand-written recursive descent so
 //! that every error can say exactly what is wrong and at which (1-based, in characters) column.
 //!
@@ -361,10 +361,10 @@ impl Functions {
     }
 }
 
-/// Functions whose value is a polynomial in `s`; only [`crate::linear::tf`] can evaluate them, but the
+/// Functions whose value is a polynomial in `s`; only [`crate::load::tf`] can evaluate them, but the
 /// parser must know them to check names and argument counts.
 ///
-/// `Niy(n, To, Td)` is the numerator polynomial N_iy of eq. (64) (see [`crate::linear::series`]).
+/// `Niy(n, To, Td)` is the numerator polynomial N_iy of eq. (64) (see [`crate::load::series`]).
 pub static POLY_FUNCTIONS: &[(&str, Arity)] = &[("Niy", Arity::Exactly(3))];
 
 /// The named constants; they cannot be shadowed.

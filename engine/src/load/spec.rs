@@ -7,8 +7,6 @@ use indexmap::IndexMap;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::schema;
-
 /// A scalar or structured field value, independent of the YAML library.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
@@ -51,14 +49,14 @@ pub struct DiagramSpec {
     /// Parameters: name -> number or expression of other parameters, evaluated in dependency
     /// order; `--set NAME=EXPR` overrides one.
     #[serde(default)]
-    #[schemars(schema_with = "schema::params")]
+    #[schemars(schema_with = "schema_hooks::params")]
     pub params: IndexMap<String, Value>,
     /// Solver settings; every number may be an expression of the parameters.
     #[serde(default)]
     pub simulation: SimulationSpec,
     /// Blocks in file order: name -> block (`type`, `in`, and the type's own fields).
     #[serde(default)]
-    #[schemars(schema_with = "schema::blocks_placeholder")]
+    #[schemars(schema_with = "schema_hooks::blocks_placeholder")]
     pub blocks: IndexMap<String, BlockSpec>,
     /// Signals to record, in column order.
     #[serde(default)]
@@ -73,49 +71,49 @@ pub struct DiagramSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct SimulationSpec {
     /// Start time.
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub start: Option<Value>,
     /// Stop time.
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub stop: Option<Value>,
     /// The integration method: `dopri5` (adaptive Dormand–Prince 5(4), like ode45) or a
     /// fixed-step method, which needs `step`.
-    #[schemars(schema_with = "schema::solver")]
+    #[schemars(schema_with = "schema_hooks::solver")]
     pub solver: Option<String>,
     /// Relative tolerance of the adaptive solver, in (0, 1).
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub rtol: Option<Value>,
     /// Absolute tolerance of the adaptive solver, > 0.
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub atol: Option<Value>,
     /// The largest step (default: a fiftieth of the run's span).
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub max_step: Option<Value>,
     /// A step that would have to go below this is an error (default: none).
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub min_step: Option<Value>,
     /// The adaptive solver's first step (default: chosen from the derivatives).
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub initial_step: Option<Value>,
     /// The fixed step of `euler` and `rk4`.
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub step: Option<Value>,
     /// Record on this uniform grid (from the dense output) instead of at every accepted step.
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub output_step: Option<Value>,
     /// The largest spacing of the points inside a step at which zero-crossing functions are
     /// checked (default: none, the step's quarter points only).
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub zero_crossing_interval: Option<Value>,
     /// A budget of solver steps (accepted and rejected); the run fails when it is spent.
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub max_steps: Option<Value>,
     /// A budget of recorded rows.
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub max_rows: Option<Value>,
     /// The most blocks the diagram may have once its subsystems are flattened (read while
     /// loading, from the top-level file only).
-    #[schemars(schema_with = "schema::number")]
+    #[schemars(schema_with = "schema_hooks::number")]
     pub max_blocks: Option<Value>,
 }
 
@@ -189,4 +187,53 @@ pub struct PanelSpec {
     /// Legend texts of signals, `{plant.y: "y (plant)"}` (default: the signal's name).
     #[serde(default)]
     pub labels: IndexMap<String, String>,
+}
+
+/// The `schema_with` hooks of the derives above: the shapes serde's types do not say. The rest
+/// of the editor schema is `crate::schema`'s.
+mod schema_hooks {
+    use schemars::{json_schema, Schema, SchemaGenerator};
+
+    /// A number or an expression of the parameters (or empty: the default).
+    pub(crate) fn number(_: &mut SchemaGenerator) -> Schema {
+        json_schema!({"type": ["number", "string", "null"]})
+    }
+
+    /// A solver name: `crate::schema::diagram_schema` fills in the names, which are the compile
+    /// stage's.
+    pub(crate) fn solver(_: &mut SchemaGenerator) -> Schema {
+        json_schema!({"enum": []})
+    }
+
+    /// `params:` values, as `params.rs` evaluates them: numbers or expression strings, or the long
+    /// form `{value: EXPR, range: [lo, hi]}` (a slider's span in `blocksim view`; that lo < hi is
+    /// the loader's check, not a shape).
+    pub(crate) fn params(_: &mut SchemaGenerator) -> Schema {
+        json_schema!({
+            "type": ["object", "null"],
+            "additionalProperties": {"anyOf": [
+                {"type": ["number", "string"]},
+                {
+                    "type": "object",
+                    "properties": {
+                        "value": {"type": ["number", "string"], "description": "The parameter's value: a number or an expression."},
+                        "range": {
+                            "type": "array",
+                            "items": {"type": "number"},
+                            "minItems": 2,
+                            "maxItems": 2,
+                            "description": "[lo, hi]: the span of this parameter's slider in `blocksim view`; a run ignores it."
+                        }
+                    },
+                    "required": ["value"],
+                    "additionalProperties": false
+                }
+            ]},
+        })
+    }
+
+    /// `blocks:` before `crate::schema::diagram_schema` fills in the registry's types.
+    pub(crate) fn blocks_placeholder(_: &mut SchemaGenerator) -> Schema {
+        json_schema!({"type": "object"})
+    }
 }

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use blocksim_engine::block::Block;
+use blocksim_engine::load::spec::Value;
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry};
-use blocksim_engine::spec::Value;
 
 use crate::error::HwError;
 use crate::model::ModelParams;

@@ -13,7 +13,7 @@
 //! - `^` needs a constant exponent; a base containing `s` needs an integer exponent (a negative
 //!   one gives the reciprocal), limited to [`MAX_POWER`];
 //! - scalar functions (`exp`, `sqrt`, ...) only of constant subexpressions;
-//! - `Niy(n, To, Td)` is the polynomial N_iy of eq. (64), computed by [`crate::linear::series`].
+//! - `Niy(n, To, Td)` is the polynomial N_iy of eq. (64), computed by [`crate::load::series`].
 //!
 //! The result is *normalised*: numerator and denominator are divided by the denominator's
 //! highest coefficient, so the denominator is monic (a realisation can read the state-space
@@ -25,8 +25,8 @@
 
 use nalgebra::Complex;
 
-use crate::linear::series::niy_coefficients;
 use crate::load::expr::{self, BinOp, EvalFail, Expr, ExprError, Scope};
+use crate::load::series::niy_coefficients;
 use crate::suggest::did_you_mean;
 
 /// Largest integer exponent accepted on an expression containing `s` (degrees beyond this are

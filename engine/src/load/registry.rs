@@ -7,9 +7,9 @@
 use indexmap::IndexMap;
 
 use crate::block::Block;
-use crate::linear::tf::{self, TransferFunction};
 use crate::load::expr::{self, Function, Functions, Scope};
 use crate::load::spec::Value;
+use crate::load::tf::{self, TransferFunction};
 
 /// The kind of value a parameter takes: for `blocksim blocks` and for the JSON type of the
 /// field in the editor schema (`schema.rs`), so it must say what the block's reader accepts.
