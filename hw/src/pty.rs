@@ -24,13 +24,14 @@ impl Pty {
         let mut master: libc::c_int = -1;
         let mut slave: libc::c_int = -1;
         // SAFETY: openpty writes two fds; the name, termios and winsize pointers may be null.
+        // (`null_mut`: glibc's prototype takes const pointers, macOS's mutable ones.)
         let rc = unsafe {
             libc::openpty(
                 &mut master,
                 &mut slave,
                 std::ptr::null_mut(),
-                std::ptr::null(),
-                std::ptr::null(),
+                std::ptr::null_mut(),
+                std::ptr::null_mut(),
             )
         };
         if rc != 0 {
