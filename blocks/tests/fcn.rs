@@ -150,8 +150,12 @@ fn errors_name_the_expression_and_column() {
     );
     let e = build_err("fcn", &[("expr", s("u1 +"))]);
     assert_eq!(e.param.as_deref(), Some("expr"));
+    // The paper's tuning rules are registered by the blocksim crate, not here: unknown.
     let e = build_err("fcn", &[("expr", s("qrdp_kc(u1, 2)"))]);
-    assert!(e.message.contains("not available in fcn"), "{}", e.message);
+    assert_eq!(
+        e.message,
+        "unknown function 'qrdp_kc' in \"qrdp_kc(u1, 2)\" at column 1"
+    );
     let e = build_err("fcn", &[("expr", s("u1")), ("inputs", n(0.0))]);
     assert_eq!(e.param.as_deref(), Some("inputs"));
     let e = build_err("fcn", &[]);
