@@ -13,11 +13,11 @@ use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
+use blocksim_engine::compile::options::SolverKind;
 use blocksim_engine::compile::{compile_file, compile_str};
-use blocksim_engine::jacobian::{with_forced_storage, Storage};
-use blocksim_engine::options::SolverKind;
-use blocksim_engine::record::NullRecorder;
-use blocksim_engine::sim::simulate_with;
+use blocksim_engine::run::jacobian::{with_forced_storage, Storage};
+use blocksim_engine::run::record::NullRecorder;
+use blocksim_engine::run::sim::simulate_with;
 
 fn stiff(c: &mut Criterion) {
     let registry = blocksim::registry();

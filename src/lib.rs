@@ -30,8 +30,8 @@ pub mod metrics;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
+use blocksim_engine::load::source::FileSystem;
 use blocksim_engine::registry::Registry;
-use blocksim_engine::source::FileSystem;
 
 /// The `--lib-path` directories of this process's command line (set once by the CLI).
 static LIB_PATH: OnceLock<Vec<PathBuf>> = OnceLock::new();
@@ -52,11 +52,13 @@ pub fn diagram_source() -> FileSystem {
     FileSystem::with_search_path(search_path)
 }
 
-/// Every block type: the standard library, the loader's `subsystem`, the hardware blocks.
+/// Every block type: the standard library, the loader's `subsystem`, the hardware blocks; and
+/// the paper's tuning rules as functions of diagram expressions (`blocksim-paper`).
 pub fn registry() -> Registry {
     let mut registry = Registry::new();
     blocksim_blocks::register_standard(&mut registry);
     blocksim_engine::load::register_structural(&mut registry);
     blocksim_hw::register(&mut registry);
+    blocksim_paper::register(&mut registry);
     registry
 }

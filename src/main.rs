@@ -9,9 +9,10 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 
 use blocksim::registry;
+use blocksim_engine::compile::options::SolverKind;
 use blocksim_engine::compile::{compile_from, Model};
-use blocksim_engine::record::CsvRecorder;
-use blocksim_engine::sim;
+use blocksim_engine::run::record::CsvRecorder;
+use blocksim_engine::run::sim;
 
 mod analysis;
 mod block_docs;
@@ -240,7 +241,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             &|spec| {
                 rig.apply(spec);
                 // The budgets as if the file said so: the checks at compile time see them.
-                use blocksim_engine::spec::Value;
+                use blocksim_engine::load::spec::Value;
                 if let Some(n) = args.max_steps {
                     spec.simulation.max_steps = Some(Value::Number(n.max(1) as f64));
                 }
@@ -448,8 +449,8 @@ fn print_stats(
 fn run_options(
     model: &Model,
     args: &RunArgs,
-) -> Result<blocksim_engine::options::SimOptions, String> {
-    let overrides = blocksim_engine::options::OptionOverrides {
+) -> Result<blocksim_engine::compile::options::SimOptions, String> {
+    let overrides = blocksim_engine::compile::options::OptionOverrides {
         stop: args.stop,
         solver: args.solver.clone(),
         rtol: args.rtol,
@@ -634,17 +635,30 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
     let registry = registry();
     let mut text = String::new();
     use std::fmt::Write as _;
-    let types: Vec<_> = match name {
-        None => registry.types().collect(),
-        Some(n) => vec![registry.get(n).ok_or_else(|| {
-            format!(
-                "unknown block type `{n}`{}",
-                blocksim_engine::suggest::did_you_mean(n, registry.names())
-            )
-        })?],
+    // `blocks NAME` shows one type, or one function of expressions.
+    let (types, functions): (Vec<_>, Vec<_>) = match name {
+        None => (
+            registry.types().collect(),
+            registry.functions().iter().collect(),
+        ),
+        Some(n) => match (registry.get(n), registry.functions().get(n)) {
+            (Some(t), _) => (vec![t], Vec::new()),
+            (None, Some(f)) => (Vec::new(), vec![f]),
+            (None, None) => {
+                return Err(format!(
+                    "unknown block type `{n}`{}",
+                    blocksim_engine::suggest::did_you_mean(
+                        n,
+                        registry
+                            .names()
+                            .chain(registry.functions().iter().map(|f| f.name))
+                    )
+                ))
+            }
+        },
     };
     if markdown {
-        return emit(out, &block_docs::markdown(&types));
+        return emit(out, &block_docs::markdown(&types, &functions));
     }
     for t in types {
         let _ = writeln!(text, "{}: {}", t.name, t.summary);
@@ -666,6 +680,12 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
             }
         }
         text.push('\n');
+    }
+    if !functions.is_empty() {
+        let _ = writeln!(text, "functions of expressions:");
+        for f in functions {
+            let _ = writeln!(text, "  {}({}): {}", f.name, f.args, f.doc);
+        }
     }
     let _ = fs::metadata(".");
     emit(out, &text)

@@ -1,5 +1,5 @@
 //! `fcn`: an expression of the inputs `u1..un` and the diagram's parameters, in the engine's
-//! expression language ([`blocksim_engine::expr`]), like Simulink's Fcn block.
+//! expression language ([`blocksim_engine::load::expr`]), like Simulink's Fcn block.
 //!
 //! At build time the parsed expression is compiled into a tree whose names are resolved:
 //! `u1..un` become input slots, parameters and `pi`/`e` become numbers, and any call whose
@@ -21,7 +21,7 @@
 //! over the tree (the corners in their current modes).
 
 use blocksim_engine::block::{Block, LinearModel, Ports};
-use blocksim_engine::expr::{self, BinOp, Expr, Scope};
+use blocksim_engine::load::expr::{self, BinOp, Expr, Scope};
 use blocksim_engine::registry::{
     describe_expr_error, BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry,
 };
@@ -220,7 +220,7 @@ impl Compiler<'_> {
                     .collect();
                 if let Some(values) = consts {
                     // Every argument is a number: evaluate once (also the tuning rules).
-                    return match expr::call_builtin(name, &values) {
+                    return match self.scope.functions().call(name, &values) {
                         Some(Ok(v)) => Ok(Node::Const(v)),
                         Some(Err(m)) => Err(self.fail(m, Some(name))),
                         None => Err(self.fail(
@@ -302,7 +302,7 @@ pub struct Fcn {
 impl Fcn {
     /// Compile `text` with `inputs` inputs in `scope`.
     pub fn new(text: &str, inputs: usize, scope: &Scope) -> Result<Fcn, BuildError> {
-        let parsed = expr::parse(text)
+        let parsed = expr::parse(text, scope.functions())
             .map_err(|e| BuildError::param("expr", describe_expr_error(text, &e)))?;
         let mut c = Compiler {
             scope,
