@@ -9,7 +9,6 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 
 use blocksim::registry;
-use blocksim_engine::compile::options::SolverKind;
 use blocksim_engine::compile::{compile_from, Model};
 use blocksim_engine::run::record::CsvRecorder;
 use blocksim_engine::run::sim;

@@ -110,6 +110,7 @@ fn the_declared_rust_version_covers_every_dependency() {
         "hw/Cargo.toml",
         "view/Cargo.toml",
         "python/Cargo.toml",
+        "paper/Cargo.toml",
     ] {
         assert!(
             read(member).contains("rust-version.workspace = true"),

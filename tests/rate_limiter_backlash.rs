@@ -5,7 +5,7 @@
 
 mod support;
 
-use blocksim_engine::record::MemoryRecorder;
+use blocksim_engine::run::record::MemoryRecorder;
 use support::{compile, max_error, run};
 
 /// The recorded time nearest to `at`, as a distance.

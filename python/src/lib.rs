@@ -31,11 +31,10 @@ use rayon::prelude::*;
 
 use blocksim::metrics::{parse_metric, MetricSpec};
 use blocksim_engine::block::BlockError;
-use blocksim_engine::compile::options::SolverKind;
+use blocksim_engine::compile::options::OptionOverrides;
 use blocksim_engine::error::{printable, Location};
 use blocksim_engine::linear::freq::{self, Complex, Crossing, Peak};
 use blocksim_engine::linear::{InputPoint, LinearError};
-use blocksim_engine::compile::options::OptionOverrides;
 use blocksim_engine::run::sim::RunHook;
 use blocksim_engine::{DiagramSource, Error, FileSystem, MemorySource, Simulation};
 
