@@ -10,7 +10,7 @@ use blocksim_engine::block::{Block, TransportDelay};
 use blocksim_engine::load::spec::Value;
 use common::*;
 
-const NAMES: [&str; 40] = [
+const NAMES: [&str; 43] = [
     "constant",
     "step",
     "ramp",
@@ -38,11 +38,14 @@ const NAMES: [&str; 40] = [
     "relay",
     "quantizer",
     "coulomb_viscous_friction",
+    "rate_limiter",
+    "backlash",
     "switch",
     "lookup_1d",
     "lookup_2d",
     "fcn",
     "pid",
+    "discrete_pid",
     "from_file",
     "zero_order_hold",
     "unit_delay",
@@ -95,7 +98,8 @@ fn minimal(ty: &str) -> Vec<(&'static str, Value)> {
         | "gaussian_noise"
         | "zero_order_hold"
         | "unit_delay"
-        | "discrete_integrator" => vec![("sample_time", n(0.1))],
+        | "discrete_integrator"
+        | "discrete_pid" => vec![("sample_time", n(0.1))],
         "discrete_transfer_fcn" => vec![("tf", s("0.5/(z - 0.5)")), ("sample_time", n(0.1))],
         "discrete_state_space" => vec![
             ("a", rows(&[&[0.5]])),
