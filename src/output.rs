@@ -400,18 +400,19 @@ pub fn write_run<T>(
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("blocksim-output-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        dir
+    /// A fresh directory for one test, removed when the guard drops (also when it fails).
+    fn scratch(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("blocksim-output-{name}-"))
+            .tempdir()
+            .unwrap()
     }
 
     #[test]
     #[cfg(unix)]
     fn targets_follow_links_and_keep_devices() {
-        let dir = scratch("targets");
+        let scratch = scratch("targets");
+        let dir = scratch.path();
         assert_eq!(Target::resolve(Path::new("-")).unwrap(), Target::Stdout);
         let file = dir.join("a.csv");
         assert_eq!(
@@ -434,12 +435,12 @@ mod tests {
         assert!(Target::resolve(&dir.join("loop1"))
             .unwrap_err()
             .contains("symbolic links"));
-        let _ = fs::remove_dir_all(&dir);
     }
 
     #[test]
     fn a_panic_in_the_writer_leaves_no_temporary_file() {
-        let dir = scratch("panic");
+        let scratch = scratch("panic");
+        let dir = scratch.path();
         let out = dir.join("out.csv");
         fs::write(&out, "previous\n").unwrap();
         let result = std::panic::catch_unwind(|| {
@@ -455,6 +456,5 @@ mod tests {
             .collect();
         assert_eq!(names, ["out.csv"], "left behind: {names:?}");
         assert_eq!(fs::read_to_string(&out).unwrap(), "previous\n");
-        let _ = fs::remove_dir_all(&dir);
     }
 }

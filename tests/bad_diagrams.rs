@@ -16,6 +16,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod scratch;
+use scratch::Scratch;
+
 struct Case {
     path: PathBuf,
     expect: String,
@@ -143,8 +146,7 @@ fn run_case(case: &Case, scratch: &Path) -> Result<(), String> {
 fn every_bad_diagram_fails_cleanly() {
     let cases = cases();
     assert!(cases.len() >= 60, "only {} cases", cases.len());
-    let root = std::env::temp_dir().join(format!("blocksim-bad-diagrams-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&root);
+    let root = Scratch::new("bad-diagrams");
     // Two workers: the cases are independent processes.
     let failures = std::sync::Mutex::new(Vec::new());
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -165,7 +167,6 @@ fn every_bad_diagram_fails_cleanly() {
             });
         }
     });
-    let _ = std::fs::remove_dir_all(&root);
     let mut failures = failures.into_inner().unwrap();
     failures.sort();
     assert!(

@@ -6,11 +6,13 @@
 use std::path::Path;
 use std::process::Command;
 
+mod scratch;
+use scratch::Scratch;
+
 #[test]
 fn ci_run_without_parallel_as_non_root_says_what_is_missing() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let bin = std::env::temp_dir().join(format!("blocksim-ci-run-{}", std::process::id()));
-    std::fs::create_dir_all(&bin).unwrap();
+    let bin = Scratch::new("ci-run");
     std::os::unix::fs::symlink("/usr/bin/dirname", bin.join("dirname")).unwrap_or(());
     let id = bin.join("id");
     std::fs::write(
@@ -26,7 +28,6 @@ fn ci_run_without_parallel_as_non_root_says_what_is_missing() {
         .env("PATH", &bin)
         .output()
         .unwrap();
-    let _ = std::fs::remove_dir_all(&bin);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("GNU parallel is not installed"), "{err}");

@@ -5,18 +5,18 @@ use std::fs;
 use std::path::PathBuf;
 use std::process::Command;
 
+mod scratch;
+use scratch::Scratch;
+
 fn shipped(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("diagrams")
         .join(name)
 }
 
-fn scratch(test: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("blocksim-cli-graph-{}-{test}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh directory for one test, removed when it ends.
+fn scratch(test: &str) -> Scratch {
+    Scratch::new(&format!("cli-graph-{test}"))
 }
 
 /// A small diagram with a subsystem and a feedback loop.

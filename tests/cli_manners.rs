@@ -6,14 +6,12 @@ use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "blocksim-cli-manners-{}-{test}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+mod scratch;
+use scratch::Scratch;
+
+/// A fresh directory for one test, removed when it ends.
+fn scratch(test: &str) -> Scratch {
+    Scratch::new(&format!("cli-manners-{test}"))
 }
 
 /// Start blocksim with stdout on a pipe, read one line, close the pipe, and return the exit

@@ -7,12 +7,12 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// A fresh scratch directory for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("blocksim-cli-plot-{}-{test}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+mod scratch;
+use scratch::Scratch;
+
+/// A fresh scratch directory for one test, removed when it ends.
+fn scratch(test: &str) -> Scratch {
+    Scratch::new(&format!("cli-plot-{test}"))
 }
 
 /// A first-order loop y' = K (w - y) with a `plot:` section (or `plot` replaced).

@@ -6,6 +6,9 @@ use std::process::Command;
 
 use blocksim_engine::{MemorySource, Simulation};
 
+mod scratch;
+use scratch::Scratch;
+
 /// A loop with noise: uniform noise (a new draw every 0.1 s) plus gaussian noise (every
 /// 0.15 s; its draws come in pairs, so a half-used pair must not leak into the next run) into
 /// a first-order lag x' = n + g - x, sampled by a hold. Two runs of one Simulation give the
@@ -121,7 +124,7 @@ fn subsystems_resolve_in_a_memory_source() {
 /// one of BLOCKSIM_PATH's; without either, the error names the file it looked for.
 #[test]
 fn the_cli_searches_lib_path_then_blocksim_path() {
-    let dir = std::env::temp_dir().join(format!("blocksim-libpath-{}", std::process::id()));
+    let dir = Scratch::new("libpath");
     let (work, lib) = (dir.join("work"), dir.join("shared"));
     std::fs::create_dir_all(&work).unwrap();
     std::fs::create_dir_all(lib.join("lib")).unwrap();
@@ -161,5 +164,4 @@ fn the_cli_searches_lib_path_then_blocksim_path() {
     assert!(ok, "{err}");
     let (ok, err) = check(&[], Some(&lib));
     assert!(ok, "{err}");
-    let _ = std::fs::remove_dir_all(&dir);
 }

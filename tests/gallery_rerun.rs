@@ -7,6 +7,9 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod scratch;
+use scratch::Scratch;
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
@@ -33,9 +36,7 @@ fn files(dir: &Path) -> BTreeSet<String> {
 
 #[test]
 fn gallery_and_study_regenerate_the_committed_figures_byte_for_byte() {
-    let scratch: PathBuf =
-        std::env::temp_dir().join(format!("blocksim-gallery-rerun-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&scratch);
+    let scratch = Scratch::new("gallery-rerun");
     let out = scratch.to_str().unwrap();
     blocksim(&["gallery", "--out", out]);
     blocksim(&["study", "robustness", "--out-dir", out, "--threads", "2"]);
@@ -65,5 +66,4 @@ fn gallery_and_study_regenerate_the_committed_figures_byte_for_byte() {
         .filter(|n| !written.contains(n) && !by_hand.contains(n))
         .collect();
     assert!(stale.is_empty(), "committed but made by nothing: {stale:?}");
-    let _ = std::fs::remove_dir_all(&scratch);
 }

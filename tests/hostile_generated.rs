@@ -9,7 +9,6 @@
 //! (`tom1a*`) are left out: a random `log:` or `backend:` would touch files or the network.
 
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -18,6 +17,9 @@ use blocksim_engine::registry::Registry;
 use blocksim_engine::run::record::NullRecorder;
 use blocksim_engine::run::sim::simulate_with;
 use proptest::prelude::*;
+
+mod scratch;
+use scratch::Scratch;
 
 /// Values a parameter may get, as YAML text.
 const VALUES: &[&str] = &[
@@ -353,8 +355,6 @@ fn exercise(path: &Path, registry: &Registry) {
     }
 }
 
-static CASE: AtomicUsize = AtomicUsize::new(0);
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 1000, max_shrink_iters: 200, failure_persistence: None, ..ProptestConfig::default() })]
 
@@ -367,12 +367,9 @@ proptest! {
     ) {
         let registry = blocksim::registry();
         let kinds = kinds(&registry);
-        let dir = std::env::temp_dir().join(format!(
-            "blocksim-hostile-{}-{}",
-            std::process::id(),
-            CASE.fetch_add(1, Ordering::SeqCst)
-        ));
-        std::fs::create_dir_all(&dir).unwrap();
+        // Removed also when the case fails (prop_assert returns early), so shrinking leaves
+        // no directory per case tried.
+        let dir = Scratch::new("hostile");
         // sub0 gets inport/outport markers so that subsystems sometimes wire up; sub1 may
         // include sub0, itself or the top file (through `file:` values in VALUES).
         let mut sub0_text = render(&sub0, &kinds, &registry);
@@ -409,7 +406,6 @@ proptest! {
             Ok(false) => prop_assert!(false, "panicked on:\n{}", texts),
             Err(_) => prop_assert!(false, "no answer within 20 s (a hang) on:\n{}", texts),
         }
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }
 
@@ -428,8 +424,7 @@ impl blocksim_engine::run::record::Recorder for CountingRecorder {
 
 #[test]
 fn delay_history_stays_bounded_over_long_horizons() {
-    let dir = std::env::temp_dir().join(format!("blocksim-long-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("long");
     let path = dir.join("delay.yaml");
     std::fs::write(
         &path,
@@ -451,7 +446,6 @@ fn delay_history_stays_bounded_over_long_horizons() {
         assert!(rec.0 as f64 >= stop / 0.05, "{} rows over {stop} s", rec.0);
         segments.push(stats.max_history_segments);
     }
-    let _ = std::fs::remove_dir_all(&dir);
     // The history spans the longest delay: the same few dozen segments however long the run.
     assert!(segments[0] > 0 && segments[0] < 1000, "{segments:?}");
     assert!(
@@ -464,9 +458,7 @@ fn delay_history_stays_bounded_over_long_horizons() {
 /// complete new one, never a torn one.
 #[test]
 fn interrupted_run_leaves_previous_or_complete_output() {
-    let dir = std::env::temp_dir().join(format!("blocksim-sigint-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("sigint");
     let path = dir.join("long.yaml");
     std::fs::write(
         &path,
@@ -518,7 +510,6 @@ fn interrupted_run_leaves_previous_or_complete_output() {
             }
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
     // Whenever SIGINT lands, the temporary file goes: the run ends through the stop flag, or,
     // before the run installs that handler, the one of main() removes it (there is none yet).
     assert!(
@@ -549,9 +540,7 @@ fn run_blocksim(
     extra: &[&str],
     timeout: Duration,
 ) -> Outcome {
-    let dir = std::env::temp_dir().join(format!("blocksim-hostile13-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new(&format!("hostile13-{tag}"));
     for (name, text) in files {
         std::fs::write(dir.join(name), text).unwrap();
     }
@@ -586,14 +575,12 @@ fn run_blocksim(
         if std::time::Instant::now() > deadline {
             let _ = child.kill();
             let _ = child.wait();
-            let _ = std::fs::remove_dir_all(&dir);
             panic!("`blocksim {command}` on {tag} gave no answer within {timeout:?} (a hang)");
         }
         std::thread::sleep(Duration::from_millis(10));
     };
     let stdout = String::from_utf8_lossy(&out_reader.join().unwrap()).into_owned();
     let stderr = String::from_utf8_lossy(&err_reader.join().unwrap()).into_owned();
-    let _ = std::fs::remove_dir_all(&dir);
     Outcome {
         code: status.code(),
         stderr,

@@ -4,6 +4,9 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+mod scratch;
+use scratch::Scratch;
+
 fn fixture(name: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/linear")
@@ -48,8 +51,7 @@ fn freq_writes_the_documented_csv() {
 #[test]
 fn freq_loop_reports_margins_as_json() {
     let f = fixture("loop_delay.yaml");
-    let dir = std::env::temp_dir().join(format!("blocksim-linear-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("linear-cli");
     let csv = dir.join("loop.csv");
     let svg = dir.join("bode.svg");
     let (ok, out, err) = blocksim(&[
@@ -91,14 +93,12 @@ fn freq_loop_reports_margins_as_json() {
         out.contains("phase margin:") && out.contains("M_s = max |1/(1+L)|"),
         "{out}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn freq_errors_name_the_problem() {
     let f = fixture("loop_delay.yaml");
-    let dir = std::env::temp_dir().join(format!("blocksim-linear-cli-err-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("linear-cli-err");
     let csv = dir.join("never.csv");
     let (ok, _, err) = blocksim(&[
         "freq",
@@ -148,7 +148,6 @@ fn freq_errors_name_the_problem() {
         !ok && err.contains("block `h` (variable_transport_delay) has no linear model"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -208,8 +207,7 @@ fn every_shipped_diagram_linearizes_and_has_a_frequency_response_and_loop_measur
         .collect();
     files.sort();
     assert!(files.len() >= 11, "shipped diagrams: {files:?}");
-    let dir = std::env::temp_dir().join(format!("blocksim-linear-every-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("linear-every");
     for file in &files {
         let f = file.display().to_string();
         let json = dir.join("model.json");
@@ -253,7 +251,6 @@ fn every_shipped_diagram_linearizes_and_has_a_frequency_response_and_loop_measur
             "{f}: {report}"
         );
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// The tick labels the Bode overlay writes on the phase axis (`class="tick"`; plotters' own
@@ -276,8 +273,7 @@ fn overlay_tick_labels(svg: &str) -> Vec<f64> {
 #[test]
 fn bode_marks_the_margins_on_45_degree_ticks_and_nyquist_is_drawn_to_scale() {
     let f = fixture("loop_delay.yaml");
-    let dir = std::env::temp_dir().join(format!("blocksim-linear-bode-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("linear-bode");
     let bode = dir.join("bode.svg");
     let nyquist = dir.join("nyquist.svg");
     let (ok, _, err) = blocksim(&[
@@ -334,7 +330,6 @@ fn bode_marks_the_margins_on_45_degree_ticks_and_nyquist_is_drawn_to_scale() {
     let (wx, wy) = (span(|p| p.0), span(|p| p.1));
     assert!((wx - wy).abs() < 0.02 * wx, "unit circle {wx} x {wy} px");
     assert!(svg.contains("<title>L</title>"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `K e^(-sD)/(1 + T s)` with D = 0.3 (tests/fixtures/linear/tf_delay.yaml): on the grid
@@ -390,8 +385,7 @@ fn a_grid_too_coarse_to_unwrap_the_phase_is_warned_about() {
 #[test]
 fn freq_plot_refuses_an_unknown_format_before_computing() {
     let f = fixture("tf_delay.yaml");
-    let dir = std::env::temp_dir().join(format!("blocksim-linear-fmt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("linear-fmt");
     let bad = dir.join("bode.gif");
     let png = dir.join("bode.png");
     let (ok, _, err) = blocksim(&[
@@ -425,7 +419,6 @@ fn freq_plot_refuses_an_unknown_format_before_computing() {
     ]);
     assert!(ok, "{err}");
     assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `--step`: the step response of the linear model, delays exact. For `K e^(-sD)/(1 + T s)`
@@ -435,8 +428,7 @@ fn freq_plot_refuses_an_unknown_format_before_computing() {
 #[test]
 fn step_response_of_the_linear_model_has_the_exact_delay() {
     let f = fixture("tf_delay.yaml");
-    let dir = std::env::temp_dir().join(format!("blocksim-linear-step-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("linear-step");
     let csv = dir.join("step.csv");
     let (ok, _, err) = blocksim(&[
         "freq",
@@ -504,5 +496,4 @@ fn step_response_of_the_linear_model_has_the_exact_delay() {
         "{err}"
     );
     assert!(!bad.exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }

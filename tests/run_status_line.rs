@@ -6,12 +6,14 @@ use std::io::Read;
 use std::os::fd::FromRawFd;
 use std::process::{Command, Stdio};
 
+mod scratch;
+use scratch::Scratch;
+
 const BIN: &str = env!("CARGO_BIN_EXE_blocksim");
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("blocksim-status-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh directory for one test, removed when it ends.
+fn scratch(name: &str) -> Scratch {
+    Scratch::new(&format!("status-{name}"))
 }
 
 /// Fig. 10 on the in-process rig model, `stop` seconds of it at `speed` times real time.
@@ -59,7 +61,6 @@ fn on_a_terminal(mut command: Command) -> (std::process::ExitStatus, String) {
 fn a_paced_run_shows_its_status_line_on_a_terminal() {
     let dir = scratch("tty");
     let (status, text) = on_a_terminal(paced_run(&dir, "10", "3")); // 0.3 s of wall clock
-    let _ = std::fs::remove_dir_all(&dir);
     assert!(status.success(), "{text}");
     // The first one comes before any row (the time only), the later ones with the values.
     assert!(text.contains("\rt = 0.00 s  "), "{text:?}");
@@ -81,7 +82,6 @@ fn a_paced_run_prints_no_status_line_when_stderr_is_not_a_terminal() {
         .stderr(Stdio::piped())
         .output()
         .unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
@@ -100,7 +100,6 @@ fn a_missed_deadline_warning_gets_a_line_of_its_own_beside_the_status_line() {
     // keeps to at 0.02 s per sample; the default `--overrun warn` warns once and goes on.
     let dir = scratch("overrun");
     let (status, text) = on_a_terminal(paced_run(&dir, "100000", "30"));
-    let _ = std::fs::remove_dir_all(&dir);
     assert!(status.success(), "{text}");
     let warning = text
         .find("warning: real-time deadline missed by ")

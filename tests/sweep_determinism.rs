@@ -4,16 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod scratch;
+use scratch::Scratch;
+
 fn blocksim() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_blocksim"));
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
     c
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("blocksim-sweep-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
 }
 
 fn ok(out: Output) {
@@ -56,8 +53,9 @@ fn sweep_args(out: &Path) -> Vec<String> {
 
 #[test]
 fn same_table_on_one_thread_two_threads_and_three_merged_shards() {
-    let one = tmp("one.csv");
-    let two = tmp("two.csv");
+    let dir = Scratch::new("sweep-test");
+    let one = dir.join("one.csv");
+    let two = dir.join("two.csv");
     ok(blocksim()
         .args(sweep_args(&one))
         .args(["--threads", "1"])
@@ -75,7 +73,7 @@ fn same_table_on_one_thread_two_threads_and_three_merged_shards() {
     // The documented GNU parallel command (docs/sweeps.md)
     //   parallel blocksim sweep ... --shard {}/3 --out shard{}.csv ::: 1 2 3
     // run without GNU parallel: the three shard commands started concurrently.
-    let shards: Vec<PathBuf> = (1..=3).map(|i| tmp(&format!("shard{i}.csv"))).collect();
+    let shards: Vec<PathBuf> = (1..=3).map(|i| dir.join(format!("shard{i}.csv"))).collect();
     let children: Vec<_> = shards
         .iter()
         .enumerate()
@@ -90,7 +88,7 @@ fn same_table_on_one_thread_two_threads_and_three_merged_shards() {
     for child in children {
         ok(child.wait_with_output().unwrap());
     }
-    let merged = tmp("merged.csv");
+    let merged = dir.join("merged.csv");
     // Given out of order on purpose: merge sorts by run index.
     ok(blocksim()
         .arg("merge")
@@ -132,5 +130,4 @@ fn same_table_on_one_thread_two_threads_and_three_merged_shards() {
         .nth(1)
         .unwrap()
         .starts_with("0,20,-0.2,0.4,0,"));
-    let _ = std::fs::remove_dir_all(one.parent().unwrap());
 }

@@ -4,6 +4,9 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+mod scratch;
+use scratch::Scratch;
+
 fn blocksim(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_blocksim"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -12,19 +15,14 @@ fn blocksim(args: &[&str]) -> Output {
         .unwrap()
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("blocksim-sweep-err-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]
 fn a_failed_run_is_reported_in_its_row() {
-    let out = tmp("failed.csv");
+    let dir = Scratch::new("sweep-err");
+    let out = dir.join("failed.csv");
     let o = blocksim(&[
         "sweep",
         "diagrams/study/pid_2dof_noise.yaml",
@@ -63,7 +61,8 @@ fn a_failed_run_is_reported_in_its_row() {
 
 #[test]
 fn bad_grid_syntax_is_a_clear_error() {
-    let out = tmp("never.csv");
+    let dir = Scratch::new("sweep-err");
+    let out = dir.join("never.csv");
     let o = out.to_str().unwrap();
     let file = "diagrams/study/pid_2dof_noise.yaml";
     for (grid, expect) in [
@@ -109,8 +108,9 @@ fn bad_grid_syntax_is_a_clear_error() {
 
 #[test]
 fn merge_rejects_missing_duplicate_and_mismatched_shards() {
+    let dir = Scratch::new("sweep-err");
     let write = |name: &str, text: &str| {
-        let p = tmp(name);
+        let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
         p.to_str().unwrap().to_string()
     };
@@ -122,7 +122,7 @@ fn merge_rejects_missing_duplicate_and_mismatched_shards() {
     );
     let other = write("other.csv", "run,runs,k,min(y),error\n2,3,3,6.0,\n");
     let plain = write("plain.csv", "k,max(y),error\n1,2.0,\n");
-    let out = tmp("merged.csv");
+    let out = dir.join("merged.csv");
     let o = out.to_str().unwrap();
     let r = blocksim(&["merge", &b, &a, "--out", o]);
     assert!(r.status.success(), "{}", stderr(&r));
@@ -147,7 +147,8 @@ fn merge_rejects_missing_duplicate_and_mismatched_shards() {
 
 #[test]
 fn a_metric_on_an_unrecorded_signal_is_an_error_before_any_run() {
-    let out = tmp("unrecorded.csv");
+    let dir = Scratch::new("sweep-err");
+    let out = dir.join("unrecorded.csv");
     let o = blocksim(&[
         "sweep",
         "diagrams/study/pid_2dof_noise.yaml",
@@ -175,7 +176,8 @@ fn a_metric_on_an_unrecorded_signal_is_an_error_before_any_run() {
 /// Every run of this sweep fails outright: `noise_Ts` must be > 0 (a compile error in each).
 #[test]
 fn a_sweep_whose_every_run_fails_exits_non_zero_with_its_table() {
-    let out = tmp("all_failed.csv");
+    let dir = Scratch::new("sweep-err");
+    let out = dir.join("all_failed.csv");
     let o = blocksim(&[
         "sweep",
         "diagrams/study/pid_2dof_noise.yaml",

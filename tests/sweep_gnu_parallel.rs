@@ -4,6 +4,9 @@
 
 use std::process::Command;
 
+mod scratch;
+use scratch::Scratch;
+
 #[test]
 fn documented_gnu_parallel_array_job_gives_the_unsharded_table() {
     let has_parallel = Command::new("parallel")
@@ -17,8 +20,7 @@ fn documented_gnu_parallel_array_job_gives_the_unsharded_table() {
     );
     let bin = env!("CARGO_BIN_EXE_blocksim");
     let root = env!("CARGO_MANIFEST_DIR");
-    let dir = std::env::temp_dir().join(format!("blocksim-gnu-parallel-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("gnu-parallel");
     let diagram = format!("{root}/diagrams/study/rm_dtc_dipdt_noise.yaml");
     // The documented command, with the binary's path and a shorter run (stop=8).
     let common = format!(
@@ -47,5 +49,4 @@ fn documented_gnu_parallel_array_job_gives_the_unsharded_table() {
     assert_eq!(merged, whole);
     // 5 values of a x 2 tunings x 2 seeds, plus the header.
     assert_eq!(whole.lines().count(), 21);
-    let _ = std::fs::remove_dir_all(&dir);
 }

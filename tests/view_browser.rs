@@ -119,10 +119,10 @@ fn view_page_draws_follows_sliders_saves_and_recovers_from_a_broken_file() {
     else {
         return;
     };
-    let dir = Scratch::new("fig03");
-    let file = copy_diagram(&dir.0, "fig03_rm_dtc_dipdt.yaml");
+    let dir = Scratch::new("view-fig03");
+    let file = copy_diagram(&dir, "fig03_rm_dtc_dipdt.yaml");
     let file_arg = file.to_str().unwrap();
-    let mut view = Blocksim::spawn(&["view", file_arg, "--loop", "plant.y"], &dir.0);
+    let mut view = Blocksim::spawn(&["view", file_arg, "--loop", "plant.y"], &dir);
     let url = view.url();
     assert!(
         url.starts_with("http://127.0.0.1:") && url.contains("/?token="),
@@ -318,10 +318,10 @@ fn run_view_streams_a_virtual_rig_run_to_the_page() {
     let Some(chromium) = chromium_or_skip("run_view_streams_a_virtual_rig_run_to_the_page") else {
         return;
     };
-    let dir = Scratch::new("live");
+    let dir = Scratch::new("view-live");
     let rig = rig_support::RigProcess::start(&["--tcp", "127.0.0.1:0", "--speed", "20"]);
     let diagram = repo().join("diagrams/fig10_tom1a.yaml");
-    let out = dir.0.join("out.csv");
+    let out = dir.join("out.csv");
     // 160 s of the experiment at 20 times real time: 8 s, with the setpoint step at 150 s.
     let mut run = Blocksim::spawn(
         &[
@@ -337,7 +337,7 @@ fn run_view_streams_a_virtual_rig_run_to_the_page() {
             "--out",
             out.to_str().unwrap(),
         ],
-        &dir.0,
+        &dir,
     );
     let url = run.url();
     let mut browser = Browser::start(&chromium, 1400, 1300);

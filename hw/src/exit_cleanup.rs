@@ -125,9 +125,11 @@ mod tests {
 
     #[test]
     fn registered_files_are_removed_and_unregistered_ones_kept() {
-        let dir =
-            std::env::temp_dir().join(format!("blocksim-exit-cleanup-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let scratch = tempfile::Builder::new()
+            .prefix("blocksim-exit-cleanup-")
+            .tempdir()
+            .unwrap();
+        let dir = scratch.path();
         let (a, b) = (dir.join("a.tmp"), dir.join("b.tmp"));
         std::fs::write(&a, "a").unwrap();
         std::fs::write(&b, "b").unwrap();
@@ -136,6 +138,5 @@ mod tests {
         remove_registered();
         assert!(!a.exists());
         assert!(b.exists(), "unregistered, so kept");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -293,17 +293,18 @@ fn open_device_or_fifo(path: &Path, kind: &FileType) -> Result<File, HwError> {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("blocksim-runlog-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
+    /// A fresh directory for one test, removed when the guard drops (also when it fails).
+    fn scratch(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("blocksim-runlog-{name}-"))
+            .tempdir()
+            .unwrap()
     }
 
     #[test]
     fn a_foreign_file_is_refused_untouched_and_a_previous_log_reused() {
-        let dir = scratch("foreign");
+        let scratch = scratch("foreign");
+        let dir = scratch.path();
         let diagram = dir.join("d.yaml");
         std::fs::write(&diagram, "blocks: {}\n").unwrap();
         let e = RunLog::create(&diagram).unwrap_err().to_string();
@@ -318,12 +319,12 @@ mod tests {
             std::fs::read_to_string(&log).unwrap(),
             format!("{HEADER}# next run\n")
         );
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
     fn a_live_log_is_locked_against_a_second_run() {
-        let dir = scratch("lock");
+        let scratch = scratch("lock");
+        let dir = scratch.path();
         let path = dir.join("run.log");
         let mut first = RunLog::create(&path).unwrap();
         first.write_line("1,2\n").unwrap();
@@ -335,20 +336,19 @@ mod tests {
         );
         drop(first);
         assert!(RunLog::create(&path).is_ok(), "the lock ends with the log");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
     #[cfg(all(unix, feature = "unix"))]
     fn a_fifo_without_reader_is_an_error_not_a_hang() {
-        let dir = scratch("fifo");
+        let scratch = scratch("fifo");
+        let dir = scratch.path();
         let fifo = dir.join("log.fifo");
         let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
         // SAFETY: a valid C string.
         assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
         let e = RunLog::create(&fifo).unwrap_err().to_string();
         assert!(e.contains("is a FIFO that no process reads"), "{e}");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

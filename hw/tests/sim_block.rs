@@ -10,7 +10,8 @@ use common::*;
 
 #[test]
 fn commands_go_out_readings_come_back_clamps_counted_safe_state_on_finish() {
-    let log = tmp_path("sim.csv");
+    let dir = scratch();
+    let log = dir.path().join("sim.csv");
     let mut b = Tom1aBlock::new(Tom1aConfig {
         log: Some(log.clone()),
         ..sim_config()

@@ -15,6 +15,9 @@ use std::time::{Duration, Instant};
 pub const BIN: &str = env!("CARGO_BIN_EXE_blocksim");
 
 /// A fresh directory, removed at the end unless the test failed (then kept to look at).
+/// Keeping `blocksim-rig-*` after a failure is on purpose, the one exception to the tests'
+/// rule of removing what they create (`tests/scratch`): a failed rig run's log, CSV and
+/// server output are what tells a timing fault from a real one.
 pub struct TempDir(pub PathBuf);
 
 impl TempDir {

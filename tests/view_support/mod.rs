@@ -414,26 +414,10 @@ impl Drop for Blocksim {
     }
 }
 
-/// A directory removed on drop.
-pub struct Scratch(pub PathBuf);
-
-impl Scratch {
-    pub fn new(name: &str) -> Scratch {
-        let dir = std::env::temp_dir().join(format!(
-            "blocksim-view-{name}-{}-{}",
-            std::process::id(),
-            rand_bits()
-        ));
-        std::fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+/// A directory removed on drop: the tests' one kind (tests/scratch).
+#[path = "../scratch/mod.rs"]
+mod scratch;
+pub use scratch::Scratch;
 
 /// Red pixels (the second signal of a panel, `#d62728`) in the first panel's canvas: the curve
 /// is drawn, not only the frame.

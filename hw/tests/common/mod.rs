@@ -32,8 +32,11 @@ pub fn step(b: &mut dyn Block, t: f64, u: [f64; 3]) -> Result<[f64; 3], String> 
     Ok(y)
 }
 
-pub fn tmp_path(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("blocksim-hw-tests-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(&dir);
-    dir.join(name)
+/// A fresh directory for one test's files, removed when the guard drops (also when the test
+/// fails).
+pub fn scratch() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("blocksim-hw-tests-")
+        .tempdir()
+        .expect("a temporary directory")
 }
