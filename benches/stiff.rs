@@ -19,6 +19,10 @@ use blocksim_engine::run::jacobian::{with_forced_storage, Storage};
 use blocksim_engine::run::record::NullRecorder;
 use blocksim_engine::run::sim::simulate_with;
 
+// The chain of the stiff tests, from the one builder they use.
+#[path = "../tests/support/lag_chain.rs"]
+mod lag_chain;
+
 fn stiff(c: &mut Criterion) {
     let registry = blocksim::registry();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -51,26 +55,6 @@ fn stiff(c: &mut Criterion) {
     }
 }
 
-/// `n` lags `1/(τ_k s + 1)`, `τ_k = 10^(-3 + 3k/(n - 1))`, after a unit step; [0, 2] s, rodas4,
-/// rtol 1e-8, atol 1e-10, the last stage recorded.
-fn lag_chain_yaml(n: usize) -> String {
-    let mut yaml = String::from(
-        "simulation: {stop: 2, solver: rodas4, rtol: 1e-8, atol: 1e-10}\nblocks:\n  \
-         u: {type: step, time: 0}\n",
-    );
-    for k in 0..n {
-        let tau = 10f64.powf(-3.0 + 3.0 * k as f64 / (n - 1) as f64);
-        let input = if k == 0 {
-            "u".to_string()
-        } else {
-            format!("y{}", k - 1)
-        };
-        yaml +=
-            &format!("  y{k}: {{type: transfer_fcn, tf: \"1/({tau:e}*s + 1)\", in: [{input}]}}\n");
-    }
-    yaml + &format!("record: [y{}]\n", n - 1)
-}
-
 fn lag_chain(c: &mut Criterion) {
     let registry = blocksim::registry();
     let sizes: Vec<usize> = std::env::var("BENCH_LAGS")
@@ -85,7 +69,12 @@ fn lag_chain(c: &mut Criterion) {
     let mut group = c.benchmark_group("lag_chain");
     group.sample_size(10);
     for &n in &sizes {
-        let yaml = lag_chain_yaml(n);
+        // [0, 2] s, rodas4, rtol 1e-8, atol 1e-10, the last stage recorded.
+        let (_, yaml) = lag_chain::lag_chain(
+            n,
+            "stop: 2, solver: rodas4, rtol: 1e-8, atol: 1e-10",
+            &format!("y{}", n - 1),
+        );
         for (name, storage) in [("dense", Storage::Dense), ("sparse", Storage::Sparse)] {
             if n > 1000 && storage == Storage::Dense {
                 continue;

@@ -11,6 +11,7 @@ use blocksim_engine::run::jacobian::{with_forced_storage, JacobianSource, Jacobi
 use blocksim_engine::run::record::MemoryRecorder;
 use blocksim_engine::run::sim::{simulate, System};
 use blocksim_engine::run::solver::{LinearAlgebra, Problem};
+use support::lag_chain::lag_chain;
 use support::{max_error, run};
 
 /// The two-pole step `1/((s + 1)(ε s + 1))`, `ε = 1e-5`: with `y(0) = y'(0) = 0`, partial
@@ -438,27 +439,6 @@ fn lag_cascade_step(taus: &[f64], t: f64) -> f64 {
         })
         .sum();
     1.0 - sum
-}
-
-/// `n` lags `1/(τ_k s + 1)`, `τ_k = 10^(-3 + 3k/(n - 1))` (1 ms to 1 s, three decades), in
-/// a chain driven by a unit step, `simulation:` as given; records `record`. The time
-/// constants and the diagram.
-fn lag_chain(n: usize, simulation: &str, record: &str) -> (Vec<f64>, String) {
-    let taus: Vec<f64> = (0..n)
-        .map(|k| 10f64.powf(-3.0 + 3.0 * k as f64 / (n - 1) as f64))
-        .collect();
-    let mut yaml = format!("simulation: {{{simulation}}}\nblocks:\n  u: {{type: step, time: 0}}\n");
-    for (k, tau) in taus.iter().enumerate() {
-        let input = if k == 0 {
-            "u".to_string()
-        } else {
-            format!("y{}", k - 1)
-        };
-        yaml +=
-            &format!("  y{k}: {{type: transfer_fcn, tf: \"1/({tau:e}*s + 1)\", in: [{input}]}}\n");
-    }
-    yaml += &format!("record: [{record}]\n");
-    (taus, yaml)
 }
 
 /// A chain of 400 lags (see [`lag_chain`]) driven by a unit step: the run's size for the

@@ -13,6 +13,8 @@ use blocksim_engine::error::Error;
 use blocksim_engine::run::record::MemoryRecorder;
 use blocksim_engine::run::sim::{simulate, RunStats};
 
+pub mod lag_chain;
+
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
 static REMOVE_AT_EXIT: std::sync::Once = std::sync::Once::new();
 
