@@ -40,6 +40,15 @@ fn left_output(last: Option<(f64, f64)>, t: f64, current: f64) -> f64 {
     }
 }
 
+/// The ports of both blocks: one input, whose rate they read (their corners), and the output
+/// kept at every accepted step (the value before a jump); two corner functions.
+fn rate_and_jump_ports() -> Ports {
+    Ports::new(&["u"], &["y"])
+        .with_zero_crossings(2)
+        .with_rate_inputs(&[0])
+        .with_step_accepted()
+}
+
 // ---------------------------------------------------------------------------------------------
 // rate_limiter
 
@@ -155,10 +164,7 @@ fn build_rate_limiter(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError
 
 impl Block for RateLimiter {
     fn ports(&self) -> Ports {
-        Ports::new(&["u"], &["y"])
-            .with_zero_crossings(2)
-            .with_rate_inputs(&[0])
-            .with_step_accepted()
+        rate_and_jump_ports()
     }
     fn output(&self, t: f64, _x: &[f64], u: &[f64], y: &mut [f64]) {
         y[0] = self.value(t, u[0]);
@@ -337,10 +343,7 @@ fn build_backlash(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
 
 impl Block for Backlash {
     fn ports(&self) -> Ports {
-        Ports::new(&["u"], &["y"])
-            .with_zero_crossings(2)
-            .with_rate_inputs(&[0])
-            .with_step_accepted()
+        rate_and_jump_ports()
     }
     fn output(&self, _t: f64, _x: &[f64], u: &[f64], y: &mut [f64]) {
         y[0] = self.value(u[0]);
