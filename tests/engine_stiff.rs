@@ -3,7 +3,9 @@
 
 mod support;
 
-use blocksim_engine::block::{Block, Ports};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+use blocksim_engine::block::{Block, LinearModel, Ports};
 use blocksim_engine::compile::compile_str;
 use blocksim_engine::registry::{BlockArgs, BlockType, BuildError};
 use blocksim_engine::run::delay::Side;
@@ -255,6 +257,112 @@ fn jacobian_from_linear_models_is_the_wired_matrix() {
     sys.jacobian(1.0, &x, &f0, Side::Right, &mut work);
     assert_eq!(work.reused, 1);
     assert_eq!(entries(&work.to_dense()), [-3.0, 2.0, 1.0, -5.0]);
+}
+
+/// What the `lag` test blocks answer: the rate `a` of `x' = -a x + u` (in their linear model
+/// too), and the key of the keyed one; how often each was asked for its model.
+static LAG_RATE: AtomicU64 = AtomicU64::new(2);
+static LAG_KEY: AtomicU64 = AtomicU64::new(0);
+static KEYED_ASKED: AtomicUsize = AtomicUsize::new(0);
+static PLAIN_ASKED: AtomicUsize = AtomicUsize::new(0);
+
+/// `x' = -a x + u`, `y = x`, its linear model `[-a], [1], [1], [0]`; keyed by `LAG_KEY` or
+/// not (asked at every Jacobian).
+struct Lag {
+    keyed: bool,
+}
+
+impl Block for Lag {
+    fn ports(&self) -> Ports {
+        Ports::new(&["u"], &["y"]).with_states(1)
+    }
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64]) {
+        y[0] = x[0];
+    }
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        dx[0] = -(LAG_RATE.load(Ordering::SeqCst) as f64) * x[0] + u[0];
+    }
+    fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
+        let asked = if self.keyed {
+            &KEYED_ASKED
+        } else {
+            &PLAIN_ASKED
+        };
+        asked.fetch_add(1, Ordering::SeqCst);
+        Some(LinearModel {
+            a: vec![-(LAG_RATE.load(Ordering::SeqCst) as f64)],
+            b: vec![1.0],
+            c: vec![1.0],
+            d: vec![0.0],
+            ..LinearModel::default()
+        })
+    }
+    fn linear_model_key(&self) -> Option<u64> {
+        self.keyed.then(|| LAG_KEY.load(Ordering::SeqCst))
+    }
+}
+
+/// A block's model is kept between Jacobians, and one with a key is asked again only when the
+/// key changes ([`Block::linear_model_key`]): that is the promise the engine relies on, so a
+/// keyed block that would answer differently under the same key (here: the rate changed, the
+/// key not) keeps its old entry, and a new key brings the new one. The unkeyed block is asked
+/// at every Jacobian; the matrix is chained again only when some model changed.
+#[test]
+fn a_keyed_linear_model_is_asked_again_only_when_its_key_changes() {
+    let mut registry = blocksim::registry();
+    type Build = fn(&mut BlockArgs) -> Result<Box<dyn Block>, BuildError>;
+    let builds: [(&'static str, Build); 2] = [
+        ("keyed_lag", |_| Ok(Box::new(Lag { keyed: true }))),
+        ("plain_lag", |_| Ok(Box::new(Lag { keyed: false }))),
+    ];
+    for (name, build) in builds {
+        registry.register(BlockType {
+            name,
+            summary: "x' = -a x + u (test block counting its linear models)",
+            inputs: "u",
+            outputs: "y",
+            params: &[],
+            build,
+        });
+    }
+    let mut model = compile_str(
+        "blocks:\n  c: {type: constant, value: 1}\n  k: {type: keyed_lag, in: [c]}\n  \
+         p: {type: plain_lag, in: [c]}\nrecord: [k, p]\n",
+        &[],
+        &registry,
+    )
+    .unwrap();
+    let state_of = |model: &blocksim_engine::Model, name: &str| {
+        let b = model.info.iter().position(|i| i.path == name).unwrap();
+        model.state_offset[b]
+    };
+    let (ik, ip) = (state_of(&model, "k"), state_of(&model, "p"));
+    let mut sys = System::new(&mut model);
+    let mut work = JacobianWork::new(sys.model);
+    let (x, mut f0) = (vec![0.5, -0.25], vec![0.0; 2]);
+    let mut jacobian = |sys: &mut System, work: &mut JacobianWork| {
+        sys.rhs(0.0, &x, &mut f0, Side::Right);
+        let source = sys.jacobian(0.0, &x, &f0, Side::Right, work);
+        assert_eq!(source, JacobianSource::LinearModels);
+        let jac = work.to_dense();
+        assert_eq!((jac[ik * 2 + ip], jac[ip * 2 + ik]), (0.0, 0.0));
+        (
+            [jac[ik * 2 + ik], jac[ip * 2 + ip]],
+            KEYED_ASKED.load(Ordering::SeqCst),
+            PLAIN_ASKED.load(Ordering::SeqCst),
+            work.reused,
+        )
+    };
+    assert_eq!(jacobian(&mut sys, &mut work), ([-2.0, -2.0], 1, 1, 0));
+    // Nothing changed: the keyed block is not asked, the plain one is, the matrix is kept.
+    assert_eq!(jacobian(&mut sys, &mut work), ([-2.0, -2.0], 1, 2, 1));
+    // The rate changes but the key does not: only the plain block's entry follows.
+    LAG_RATE.store(3, Ordering::SeqCst);
+    assert_eq!(jacobian(&mut sys, &mut work), ([-2.0, -3.0], 1, 3, 1));
+    // A new key: the keyed block is asked again.
+    LAG_KEY.store(1, Ordering::SeqCst);
+    assert_eq!(jacobian(&mut sys, &mut work), ([-3.0, -3.0], 2, 4, 1));
+    assert_eq!(jacobian(&mut sys, &mut work), ([-3.0, -3.0], 2, 5, 2));
 }
 
 /// `y = u³` with no linear model, for the per-block forward differences.

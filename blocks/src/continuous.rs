@@ -78,6 +78,9 @@ impl Block for Integrator {
             ..LinearModel::default()
         })
     }
+    fn linear_model_key(&self) -> Option<u64> {
+        Some(0) // linear: one model
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -259,6 +262,9 @@ impl Block for IntegratorLimited {
             mode: Some(mode.to_string()),
             ..LinearModel::default()
         })
+    }
+    fn linear_model_key(&self) -> Option<u64> {
+        Some(self.mode as u64)
     }
 }
 
@@ -457,6 +463,9 @@ impl Block for TransferFcn {
     }
     fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
         Some(self.matrices())
+    }
+    fn linear_model_key(&self) -> Option<u64> {
+        Some(0) // linear: one model
     }
 }
 
@@ -724,6 +733,9 @@ impl Block for StateSpace {
             mode: None,
             ..LinearModel::default()
         })
+    }
+    fn linear_model_key(&self) -> Option<u64> {
+        Some(0) // linear: one model
     }
 }
 

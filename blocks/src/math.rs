@@ -67,6 +67,9 @@ impl Block for Gain {
     fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
         Some(static_model(vec![self.gain], None))
     }
+    fn linear_model_key(&self) -> Option<u64> {
+        Some(0) // linear: one model
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -134,6 +137,9 @@ impl Block for Sum {
     }
     fn linear_model(&self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<LinearModel> {
         Some(static_model(self.weights.clone(), None))
+    }
+    fn linear_model_key(&self) -> Option<u64> {
+        Some(0) // linear: one model
     }
 }
 

@@ -156,6 +156,9 @@ impl Block for Saturation {
         };
         Some(static_model(vec![d], Some(self.mode.describe())))
     }
+    fn linear_model_key(&self) -> Option<u64> {
+        Some(self.mode as u64)
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -279,6 +279,16 @@ pub trait Block: Send {
         None
     }
 
+    /// What [`Block::linear_model`]'s answer depends on, when that is less than the point:
+    /// `Some(k)` promises the same model at every `(t, x, u)` for as long as the block answers
+    /// the same `k` (a linear block: one constant; a block whose slopes are set by its mode:
+    /// the mode's number). The stiff solver wants a model at every step and asks again only
+    /// when `k` changes, so such a block costs it no allocation. `None` (the default): the
+    /// model may move with the point and is asked for every time.
+    fn linear_model_key(&self) -> Option<u64> {
+        None
+    }
+
     /// Called by linear analysis on a freshly compiled model, before it computes the operating
     /// point (and so before the run to `--at T`): from now on the block must not talk to the
     /// outside world. A hardware

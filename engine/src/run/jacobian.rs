@@ -48,8 +48,10 @@
 //!
 //! The matrix is stored dense (`n × n`, row-major) or sparse (the pattern's compressed
 //! columns) by [`choose_linear_algebra`]: dense below a size or above a density, where a dense
-//! LU beats sparse bookkeeping. The blocks' models are `Vec`s, so asking for them allocates;
-//! the solver asks once per accepted step.
+//! LU beats sparse bookkeeping. The blocks' models are `Vec`s, so asking for them allocates:
+//! a model is kept between Jacobians, and a block that names what its model depends on
+//! ([`Block::linear_model_key`]) is asked again only when that changes; the others are asked
+//! at every Jacobian (once per step).
 
 use crate::block::{Block, LinearModel};
 use crate::compile::Model;
@@ -105,11 +107,14 @@ pub struct JacobianWork {
     deriv_blocks: Vec<usize>,
     /// One column of the chain, scattered into `matrix` by the pattern (zero between columns).
     column: Vec<f64>,
-    /// Each block's model at the current point (None: none, or not used), and at the point the
-    /// matrix was last chained at.
+    /// Each block's model at the current point (None: none, or not used), kept from one
+    /// Jacobian to the next; `keys[b]` is the [`Block::linear_model_key`] it was asked under
+    /// (None: ask again).
     models: Vec<Option<LinearModel>>,
-    chained: Vec<Option<LinearModel>>,
-    /// The matrix holds a chain of `chained` (not a forward difference).
+    keys: Vec<Option<u64>>,
+    /// A model in `models` differs from the one the matrix was last chained with.
+    models_changed: bool,
+    /// The matrix holds a chain of the models (not a forward difference).
     matrix_chained: bool,
     /// How many times the chain was skipped because no block's model had changed.
     pub reused: usize,
@@ -230,7 +235,8 @@ impl JacobianWork {
             deriv_blocks: structure.deriv_blocks,
             column: vec![0.0; n],
             models: (0..nb).map(|_| None).collect(),
-            chained: (0..nb).map(|_| None).collect(),
+            keys: vec![None; nb],
+            models_changed: false,
             matrix_chained: false,
             reused: 0,
             roles: vec![Role::Unknown; nb],
@@ -473,7 +479,6 @@ impl System<'_> {
         let nb = model.blocks.len();
         let mut differenced = 0;
         for b in 0..nb {
-            work.models[b] = None;
             work.roles[b] = if let Some(d) = model.delay_of[b] {
                 if model.delays[d].delay > 0.0 {
                     Role::Held
@@ -483,41 +488,19 @@ impl System<'_> {
             } else if work.held[b] {
                 Role::Held
             } else {
-                let ins = &model.input_signal[model.input_offset[b]..model.input_offset[b + 1]];
-                work.u.clear();
-                work.u.extend(ins.iter().map(|&s| self.signals[s]));
-                let (s0, s1) = (model.state_offset[b], model.state_offset[b + 1]);
-                let ports = &model.info[b].ports;
-                match model.blocks[b].linear_model(t, &x[s0..s1], &work.u) {
-                    Some(lm) if usable(&lm, ports.states, ins.len(), ports.outputs.len()) => {
-                        work.models[b] = Some(lm);
-                        Role::Model
-                    }
-                    // A zero internal delay: the run's output is not `output(t, x, u)` alone.
-                    Some(lm) if lm.delays.iter().any(|d| d.delay <= 0.0) => Role::Unknown,
-                    // Nothing to chain: no outputs, no states.
-                    _ if s0 == s1 && ports.outputs.is_empty() => Role::Held,
-                    _ if difference_block(
-                        model.blocks[b].as_ref(),
-                        t,
-                        &x[s0..s1],
-                        b,
-                        ports.outputs.len(),
-                        work,
-                    ) =>
-                    {
-                        differenced += 1;
-                        Role::Differenced
-                    }
-                    _ => Role::Unknown,
+                let key = model.blocks[b].linear_model_key();
+                if key.is_some() && work.keys[b] == key {
+                    // The model asked under this key, the same by the block's promise.
+                    debug_assert!(work.models[b].is_some(), "block {b}'s model kept");
+                    Role::Model
+                } else {
+                    let role = ask_block(model, &self.signals, t, x, b, key, work);
+                    differenced += usize::from(role == Role::Differenced);
+                    role
                 }
             };
         }
-        if work.matrix_chained
-            && work.chained_exact
-            && differenced == 0
-            && work.models == work.chained
-        {
+        if work.matrix_chained && work.chained_exact && differenced == 0 && !work.models_changed {
             work.reused += 1;
             return Some(0);
         }
@@ -601,9 +584,55 @@ impl System<'_> {
                 work.ds[model.output_offset[b]..model.output_offset[b + 1]].fill(0.0);
             }
         }
-        std::mem::swap(&mut work.models, &mut work.chained);
+        work.models_changed = false;
         Some(differenced)
     }
+}
+
+/// Block `b`'s role at `(t, x)` and the signals, from the model it gives now (kept in
+/// `work.models[b]`, under `key`, and `work.models_changed` set when it is not the one kept),
+/// or from its local differences when it has no usable model.
+fn ask_block(
+    model: &Model,
+    signals: &[f64],
+    t: f64,
+    x: &[f64],
+    b: usize,
+    key: Option<u64>,
+    work: &mut JacobianWork,
+) -> Role {
+    let ins = &model.input_signal[model.input_offset[b]..model.input_offset[b + 1]];
+    work.u.clear();
+    work.u.extend(ins.iter().map(|&s| signals[s]));
+    let (s0, s1) = (model.state_offset[b], model.state_offset[b + 1]);
+    let ports = &model.info[b].ports;
+    let asked = model.blocks[b].linear_model(t, &x[s0..s1], &work.u);
+    let role = match &asked {
+        Some(lm) if usable(lm, ports.states, ins.len(), ports.outputs.len()) => Role::Model,
+        // A zero internal delay: the run's output is not `output(t, x, u)` alone.
+        Some(lm) if lm.delays.iter().any(|d| d.delay <= 0.0) => Role::Unknown,
+        // Nothing to chain: no outputs, no states.
+        _ if s0 == s1 && ports.outputs.is_empty() => Role::Held,
+        _ if difference_block(
+            model.blocks[b].as_ref(),
+            t,
+            &x[s0..s1],
+            b,
+            ports.outputs.len(),
+            work,
+        ) =>
+        {
+            Role::Differenced
+        }
+        _ => Role::Unknown,
+    };
+    let kept = asked.filter(|_| role == Role::Model);
+    work.keys[b] = key.filter(|_| kept.is_some());
+    if work.models[b] != kept {
+        work.models[b] = kept;
+        work.models_changed = true;
+    }
+    role
 }
 
 /// The model a block is chained with: its own, or its differenced local sensitivities.
