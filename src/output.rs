@@ -426,9 +426,7 @@ mod tests {
             Target::resolve(&dir.join("l2")).unwrap(),
             Target::Replace(dir.join("a.csv"))
         );
-        assert!(Target::resolve(&dir)
-            .unwrap_err()
-            .contains("is a directory"));
+        assert!(Target::resolve(dir).unwrap_err().contains("is a directory"));
         // A loop of links is an error, not a hang.
         std::os::unix::fs::symlink("loop2", dir.join("loop1")).unwrap();
         std::os::unix::fs::symlink("loop1", dir.join("loop2")).unwrap();
@@ -450,7 +448,7 @@ mod tests {
             })
         });
         assert!(result.is_err());
-        let names: Vec<String> = fs::read_dir(&dir)
+        let names: Vec<String> = fs::read_dir(dir)
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();

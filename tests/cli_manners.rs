@@ -3,7 +3,6 @@
 //! pointer to the README.
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 mod scratch;

@@ -4,7 +4,7 @@
 //! one, and every committed figure must be written by one of them.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 mod scratch;

@@ -1,7 +1,6 @@
 //! `blocksim sweep` / `merge` failure behaviour: a failed run is reported in its row, bad
 //! `--grid` syntax and inconsistent shard tables are clear errors.
 
-use std::path::PathBuf;
 use std::process::{Command, Output};
 
 mod scratch;
