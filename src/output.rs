@@ -400,18 +400,19 @@ pub fn write_run<T>(
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("blocksim-output-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        dir
+    /// A fresh directory for one test, removed when the guard drops (also when it fails).
+    fn scratch(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("blocksim-output-{name}-"))
+            .tempdir()
+            .unwrap()
     }
 
     #[test]
     #[cfg(unix)]
     fn targets_follow_links_and_keep_devices() {
-        let dir = scratch("targets");
+        let scratch = scratch("targets");
+        let dir = scratch.path();
         assert_eq!(Target::resolve(Path::new("-")).unwrap(), Target::Stdout);
         let file = dir.join("a.csv");
         assert_eq!(
@@ -425,21 +426,19 @@ mod tests {
             Target::resolve(&dir.join("l2")).unwrap(),
             Target::Replace(dir.join("a.csv"))
         );
-        assert!(Target::resolve(&dir)
-            .unwrap_err()
-            .contains("is a directory"));
+        assert!(Target::resolve(dir).unwrap_err().contains("is a directory"));
         // A loop of links is an error, not a hang.
         std::os::unix::fs::symlink("loop2", dir.join("loop1")).unwrap();
         std::os::unix::fs::symlink("loop1", dir.join("loop2")).unwrap();
         assert!(Target::resolve(&dir.join("loop1"))
             .unwrap_err()
             .contains("symbolic links"));
-        let _ = fs::remove_dir_all(&dir);
     }
 
     #[test]
     fn a_panic_in_the_writer_leaves_no_temporary_file() {
-        let dir = scratch("panic");
+        let scratch = scratch("panic");
+        let dir = scratch.path();
         let out = dir.join("out.csv");
         fs::write(&out, "previous\n").unwrap();
         let result = std::panic::catch_unwind(|| {
@@ -449,12 +448,11 @@ mod tests {
             })
         });
         assert!(result.is_err());
-        let names: Vec<String> = fs::read_dir(&dir)
+        let names: Vec<String> = fs::read_dir(dir)
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         assert_eq!(names, ["out.csv"], "left behind: {names:?}");
         assert_eq!(fs::read_to_string(&out).unwrap(), "previous\n");
-        let _ = fs::remove_dir_all(&dir);
     }
 }
