@@ -11,7 +11,7 @@ use blocksim_engine::registry::{
 use crate::util::{non_negative, not_nan, numbered};
 
 /// Register the continuous blocks, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     for t in [
         &INTEGRATOR,
         &INTEGRATOR_LIMITED,
@@ -27,7 +27,7 @@ pub fn register(registry: &mut Registry) {
 // ---------------------------------------------------------------------------------------------
 // integrator
 
-pub static INTEGRATOR: BlockType = BlockType {
+pub(crate) static INTEGRATOR: BlockType = BlockType {
     name: "integrator",
     summary: "Integrator: dx = u, y = x.",
     inputs: "u",
@@ -43,8 +43,8 @@ pub static INTEGRATOR: BlockType = BlockType {
 
 /// `dx = u`, `y = x`; no direct feedthrough.
 #[derive(Clone, Debug)]
-pub struct Integrator {
-    pub initial: f64,
+pub(crate) struct Integrator {
+    pub(crate) initial: f64,
 }
 
 fn build_integrator(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
@@ -83,7 +83,7 @@ impl Block for Integrator {
 // ---------------------------------------------------------------------------------------------
 // integrator_limited
 
-pub static INTEGRATOR_LIMITED: BlockType = BlockType {
+pub(crate) static INTEGRATOR_LIMITED: BlockType = BlockType {
     name: "integrator_limited",
     summary: "Integrator with state limits (no windup): dx = u inside [lower, upper]; at a limit the state stays there while u points outward and leaves as soon as u turns.",
     inputs: "u",
@@ -132,9 +132,9 @@ pub enum LimitMode {
 /// A limited integrator. `z[0]` always watches the lower limit and `z[1]` the upper one.
 #[derive(Clone, Debug)]
 pub struct IntegratorLimited {
-    pub lower: f64,
-    pub upper: f64,
-    pub initial: f64,
+    pub(crate) lower: f64,
+    pub(crate) upper: f64,
+    pub(crate) initial: f64,
     mode: LimitMode,
 }
 
@@ -265,7 +265,7 @@ impl Block for IntegratorLimited {
 // ---------------------------------------------------------------------------------------------
 // transfer_fcn
 
-pub static TRANSFER_FCN: BlockType = BlockType {
+pub(crate) static TRANSFER_FCN: BlockType = BlockType {
     name: "transfer_fcn",
     summary: "Proper rational transfer function num(s)/den(s), realised in scaled controllable canonical form (zero initial state).",
     inputs: "u",
@@ -463,7 +463,7 @@ impl Block for TransferFcn {
 // ---------------------------------------------------------------------------------------------
 // state_space
 
-pub static STATE_SPACE: BlockType = BlockType {
+pub(crate) static STATE_SPACE: BlockType = BlockType {
     name: "state_space",
     summary: "Linear state space: dx = A x + B u, y = C x + D u (inputs in1..inM, outputs out1..outP).",
     inputs: "in1..inM (M = columns of `b`)",
@@ -505,7 +505,7 @@ pub static STATE_SPACE: BlockType = BlockType {
 
 /// `dx = A x + B u`, `y = C x + D u`, dense row-major.
 #[derive(Clone, Debug)]
-pub struct StateSpace {
+pub(crate) struct StateSpace {
     pub(crate) n: usize,
     pub(crate) m: usize,
     pub(crate) p: usize,
@@ -554,7 +554,7 @@ fn check_rows(
 impl StateSpace {
     /// Checks the shapes: `a` n x n (n >= 1), `b` n x M (M >= 1), `c` P x n (P >= 1), `d`
     /// P x M (zeros when `None`), `initial` n long (zeros when `None`).
-    pub fn new(
+    pub(crate) fn new(
         a: Matrix,
         b: Matrix,
         c: Matrix,
@@ -730,7 +730,7 @@ impl Block for StateSpace {
 // ---------------------------------------------------------------------------------------------
 // transport_delay
 
-pub static TRANSPORT_DELAY: BlockType = BlockType {
+pub(crate) static TRANSPORT_DELAY: BlockType = BlockType {
     name: "transport_delay",
     summary: "Transport delay: y(t) = u(t - delay), `initial` until start + delay (the engine keeps the history).",
     inputs: "u",
@@ -755,14 +755,14 @@ pub static TRANSPORT_DELAY: BlockType = BlockType {
 /// A transport delay. The engine keeps the input's history and computes the output; this
 /// block only describes itself. Its `output` (`initial`) is a fallback the engine never needs.
 #[derive(Clone, Debug)]
-pub struct TransportDelayBlock {
-    pub delay: f64,
-    pub initial: f64,
+pub(crate) struct TransportDelayBlock {
+    pub(crate) delay: f64,
+    pub(crate) initial: f64,
 }
 
 impl TransportDelayBlock {
     /// Checks `delay >= 0` and finite.
-    pub fn new(delay: f64, initial: f64) -> Result<TransportDelayBlock, BuildError> {
+    pub(crate) fn new(delay: f64, initial: f64) -> Result<TransportDelayBlock, BuildError> {
         non_negative("delay", delay)?;
         Ok(TransportDelayBlock { delay, initial })
     }
@@ -798,7 +798,7 @@ impl Block for TransportDelayBlock {
 // ---------------------------------------------------------------------------------------------
 // variable_transport_delay
 
-pub static VARIABLE_TRANSPORT_DELAY: BlockType = BlockType {
+pub(crate) static VARIABLE_TRANSPORT_DELAY: BlockType = BlockType {
     name: "variable_transport_delay",
     summary: "Variable transport delay, as Simulink's Variable Transport Delay: y(t) = u(t - τ(t)) with τ the `delay` input clamped to [0, max_delay] (Simulink also clamps, with a warning; we clamp silently), read from the same error-controlled history as transport_delay; `initial` while t - τ is before the start. Jumps of u reach y at t - τ(t) = t_jump, a time nobody knows in advance: unlike transport_delay they are not landed on, so the step there is found by error control only. When τ is shorter than the current step the output is the newest history point (the input at the step's start), not u(t - τ): u has no direct feedthrough, so the block breaks algebraic loops; τ does have direct feedthrough. No linear model.",
     inputs: "u (the delayed signal), delay (τ, seconds)",
@@ -824,9 +824,9 @@ pub static VARIABLE_TRANSPORT_DELAY: BlockType = BlockType {
 /// reads it at the lag its second input gives; this block only describes itself. Its
 /// `output` (`initial`) is a fallback the engine never needs.
 #[derive(Clone, Debug)]
-pub struct VariableTransportDelay {
-    pub max_delay: f64,
-    pub initial: f64,
+pub(crate) struct VariableTransportDelay {
+    pub(crate) max_delay: f64,
+    pub(crate) initial: f64,
 }
 
 fn build_variable_transport_delay(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {

@@ -24,7 +24,7 @@ use crate::math::Sign;
 use crate::util::{not_nan, positive, static_model};
 
 /// Register the blocks of this module, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     for t in [&DEAD_ZONE, &RELAY, &QUANTIZER, &COULOMB_VISCOUS_FRICTION] {
         registry.register(*t);
     }
@@ -38,7 +38,7 @@ fn finite(args: &BlockArgs, name: &str, default: f64) -> Result<f64, BuildError>
 // ---------------------------------------------------------------------------------------------
 // dead_zone
 
-pub static DEAD_ZONE: BlockType = BlockType {
+pub(crate) static DEAD_ZONE: BlockType = BlockType {
     name: "dead_zone",
     summary: "Dead zone, as Simulink's: y = 0 for start <= u <= end, u - start below it, u - end above it (zero crossings at both ends).",
     inputs: "u",
@@ -62,7 +62,7 @@ pub static DEAD_ZONE: BlockType = BlockType {
 
 /// Which part of the dead-zone characteristic the input is in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DeadZoneMode {
+pub(crate) enum DeadZoneMode {
     /// `u < start`: `y = u - start`.
     Below,
     /// `start <= u <= end`: `y = 0`.
@@ -73,7 +73,7 @@ pub enum DeadZoneMode {
 
 /// `dead_zone`; `z = [u - start, u - end]`.
 #[derive(Clone, Debug)]
-pub struct DeadZone {
+pub(crate) struct DeadZone {
     pub start: f64,
     pub end: f64,
     mode: DeadZoneMode,
@@ -83,7 +83,7 @@ pub struct DeadZone {
 
 impl DeadZone {
     /// Checks `start <= end`, neither NaN, `start < inf`, `end > -inf`.
-    pub fn new(start: f64, end: f64) -> Result<DeadZone, BuildError> {
+    pub(crate) fn new(start: f64, end: f64) -> Result<DeadZone, BuildError> {
         if start == f64::INFINITY {
             return Err(BuildError::param(
                 "start",
@@ -108,11 +108,6 @@ impl DeadZone {
             mode: DeadZoneMode::Inside,
             tie: false,
         })
-    }
-
-    /// The current mode.
-    pub fn mode(&self) -> DeadZoneMode {
-        self.mode
     }
 
     fn exact(&self, u: f64) -> f64 {
@@ -186,7 +181,7 @@ impl Block for DeadZone {
 // ---------------------------------------------------------------------------------------------
 // relay
 
-pub static RELAY: BlockType = BlockType {
+pub(crate) static RELAY: BlockType = BlockType {
     name: "relay",
     summary: "Relay with hysteresis, as Simulink's: once on it stays on until u drops below `off_point`; once off it stays off until u exceeds `on_point` (both located as zero crossings).",
     inputs: "u",
@@ -226,7 +221,7 @@ pub static RELAY: BlockType = BlockType {
 /// In a tie the exact rule holds; the input can then only come back to the other state by
 /// crossing the watched point again, whose sign is known by then, so nothing is missed.
 #[derive(Clone, Debug)]
-pub struct Relay {
+pub(crate) struct Relay {
     pub on_point: f64,
     pub off_point: f64,
     pub on_value: f64,
@@ -239,7 +234,7 @@ pub struct Relay {
 
 impl Relay {
     /// Checks `on_point >= off_point`, all finite.
-    pub fn new(
+    pub(crate) fn new(
         on_point: f64,
         off_point: f64,
         on_value: f64,
@@ -259,11 +254,6 @@ impl Relay {
             on: false,
             tie: false,
         })
-    }
-
-    /// Is the relay on?
-    pub fn is_on(&self) -> bool {
-        self.on
     }
 
     /// The state after seeing `u` from state `on`.
@@ -326,7 +316,7 @@ impl Block for Relay {
 // ---------------------------------------------------------------------------------------------
 // quantizer
 
-pub static QUANTIZER: BlockType = BlockType {
+pub(crate) static QUANTIZER: BlockType = BlockType {
     name: "quantizer",
     summary: "Quantizer, as Simulink's: y = interval * round(u / interval), halves rounded away from zero (each level boundary a zero crossing).",
     inputs: "u",
@@ -349,7 +339,7 @@ pub static QUANTIZER: BlockType = BlockType {
 /// of the boundary that was crossed (`round` of a quotient can disagree with `(k + 1/2) q`
 /// by an ulp).
 #[derive(Clone, Debug)]
-pub struct Quantizer {
+pub(crate) struct Quantizer {
     pub interval: f64,
     level: f64,
     /// `Some(j)`: `u` was exactly on the boundary `b(j)` at the last event.
@@ -358,18 +348,13 @@ pub struct Quantizer {
 
 impl Quantizer {
     /// Checks `interval > 0`, finite.
-    pub fn new(interval: f64) -> Result<Quantizer, BuildError> {
+    pub(crate) fn new(interval: f64) -> Result<Quantizer, BuildError> {
         positive("interval", interval)?;
         Ok(Quantizer {
             interval,
             level: 0.0,
             tie: None,
         })
-    }
-
-    /// The current level `k` (the output is `k * interval`).
-    pub fn level(&self) -> f64 {
-        self.level
     }
 
     fn boundary(&self, j: f64) -> f64 {
@@ -464,7 +449,7 @@ impl Block for Quantizer {
 // ---------------------------------------------------------------------------------------------
 // coulomb_viscous_friction
 
-pub static COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
+pub(crate) static COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
     name: "coulomb_viscous_friction",
     summary: "Coulomb and viscous friction, as Simulink's: y = sign(u) (gain |u| + offset), so y(0) = 0 and a jump of 2 offset at u = 0 (a zero crossing).",
     inputs: "u",
@@ -488,7 +473,7 @@ pub static COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
 
 /// `coulomb_viscous_friction`; the mode is the sign of `u` (-1, 0, 1), `z = [u]`.
 #[derive(Clone, Debug)]
-pub struct CoulombViscousFriction {
+pub(crate) struct CoulombViscousFriction {
     pub offset: f64,
     pub gain: f64,
     /// The mode is the sign block's: sign(u) chosen at events, exact while u sits on 0.
@@ -496,7 +481,7 @@ pub struct CoulombViscousFriction {
 }
 
 impl CoulombViscousFriction {
-    pub fn new(offset: f64, gain: f64) -> CoulombViscousFriction {
+    pub(crate) fn new(offset: f64, gain: f64) -> CoulombViscousFriction {
         CoulombViscousFriction {
             offset,
             gain,

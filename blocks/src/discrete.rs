@@ -41,7 +41,7 @@ use crate::continuous::{matrix_field, required_matrix, StateSpace};
 use crate::util::{not_nan, numbered, ordered_limits, positive};
 
 /// Register the discrete blocks, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     for t in [
         &ZERO_ORDER_HOLD,
         &UNIT_DELAY,
@@ -105,7 +105,7 @@ pub(crate) fn sampled_model(
     }
 }
 
-pub static ZERO_ORDER_HOLD: BlockType = BlockType {
+pub(crate) static ZERO_ORDER_HOLD: BlockType = BlockType {
     name: "zero_order_hold",
     summary: "Zero-order hold: samples u at start + offset + k sample_time and holds it, 0 before the first hit (no direct feedthrough: breaks algebraic loops). Linear model: the describing approximation (1 - e^(-sT))/(sT), not LTI so not exact, and not Simulink's rate transition (docs/linear-analysis.md).",
     inputs: "u",
@@ -123,7 +123,7 @@ pub static ZERO_ORDER_HOLD: BlockType = BlockType {
 /// algebraic loop). The held value before the first hit is 0. Its linear model is the
 /// describing approximation `(1 - e^(-sT))/(sT)` (see the module docs).
 #[derive(Clone, Debug)]
-pub struct ZeroOrderHold {
+pub(crate) struct ZeroOrderHold {
     pub sample_time: f64,
     pub offset: f64,
     held: f64,
@@ -131,18 +131,14 @@ pub struct ZeroOrderHold {
 
 impl ZeroOrderHold {
     /// Checks `sample_time > 0` and finite; hits from the start on (no offset).
-    pub fn new(sample_time: f64) -> Result<ZeroOrderHold, BuildError> {
+    #[cfg(test)]
+    fn new(sample_time: f64) -> Result<ZeroOrderHold, BuildError> {
         positive("sample_time", sample_time)?;
         Ok(ZeroOrderHold {
             sample_time,
             offset: 0.0,
             held: 0.0,
         })
-    }
-
-    /// The value held now.
-    pub fn held(&self) -> f64 {
-        self.held
     }
 }
 
@@ -205,7 +201,7 @@ impl Block for ZeroOrderHold {
 // ---------------------------------------------------------------------------------------------
 // unit_delay, discrete_transfer_fcn, discrete_state_space: one linear discrete system
 
-pub static UNIT_DELAY: BlockType = BlockType {
+pub(crate) static UNIT_DELAY: BlockType = BlockType {
     name: "unit_delay",
     summary: "Unit delay, as Simulink's Unit Delay: y[k] = u[k-1] at the hits, `initial` at the first hit and before it (no direct feedthrough: breaks algebraic loops); the output is held between hits. Linear model: exactly e^(-sT) (z^-1 at z = e^(sT); Simulink's linearize rate-converts instead).",
     inputs: "u",
@@ -223,7 +219,7 @@ pub static UNIT_DELAY: BlockType = BlockType {
     build: build_unit_delay,
 };
 
-pub static DISCRETE_TRANSFER_FCN: BlockType = BlockType {
+pub(crate) static DISCRETE_TRANSFER_FCN: BlockType = BlockType {
     name: "discrete_transfer_fcn",
     summary: "Discrete transfer function num(z)/den(z), as Simulink's Discrete Transfer Fcn: proper, realised in controllable canonical form with zero initial state; y[k] = C x[k] + D u[k] at the hits, held between them; direct feedthrough (and so an algebraic loop in a loop) only when num and den have the same degree. Linear model: exactly H(e^(sT)), that realisation's state delayed by one period (Simulink's linearize rate-converts instead).",
     inputs: "u",
@@ -253,7 +249,7 @@ pub static DISCRETE_TRANSFER_FCN: BlockType = BlockType {
     build: build_discrete_transfer_fcn,
 };
 
-pub static DISCRETE_STATE_SPACE: BlockType = BlockType {
+pub(crate) static DISCRETE_STATE_SPACE: BlockType = BlockType {
     name: "discrete_state_space",
     summary: "Discrete state space, as Simulink's Discrete State-Space: y[k] = C x[k] + D u[k] at the hits (held between them), then x[k+1] = A x[k] + B u[k]; input j has direct feedthrough when column j of D is not all zero. Linear model: exactly C (e^(sT) I - A)^-1 B + D, the state as N signals delayed by one period (Simulink's linearize rate-converts instead).",
     inputs: "in1..inM (M = columns of b)",
@@ -299,7 +295,7 @@ pub static DISCRETE_STATE_SPACE: BlockType = BlockType {
 /// row-major), the three blocks above. `update_discrete` computes the output at a hit;
 /// `update_after_hit` advances the state once every output at the hit is known.
 #[derive(Clone, Debug)]
-pub struct DiscreteLinear {
+pub(crate) struct DiscreteLinear {
     n: usize,
     m: usize,
     p: usize,
@@ -341,7 +337,7 @@ impl DiscreteLinear {
     }
 
     /// The unit delay: `x[k+1] = u[k]`, `y[k] = x[k]`, `x[0] = initial`.
-    pub fn unit_delay(sample: SampleTime, initial: f64) -> DiscreteLinear {
+    pub(crate) fn unit_delay(sample: SampleTime, initial: f64) -> DiscreteLinear {
         let ss = StateSpace {
             n: 1,
             m: 1,
@@ -359,7 +355,7 @@ impl DiscreteLinear {
     /// in `z`: with `den = z^n + α_{n-1} z^{n-1} + ... + α_0` and `D` the numerator's `z^n`
     /// coefficient, `x_i[k+1] = x_{i+1}[k]` (i < n-1), `x_{n-1}[k+1] = u[k] - Σ α_i x_i[k]`,
     /// `y = Σ (β_i - D α_i) x_i + D u`. Zero initial state, as in Simulink.
-    pub fn transfer_function(tf: &TransferFunction, sample: SampleTime) -> DiscreteLinear {
+    pub(crate) fn transfer_function(tf: &TransferFunction, sample: SampleTime) -> DiscreteLinear {
         let n = tf.order();
         let coeff = |i: usize| tf.num.0.get(i).copied().unwrap_or(0.0);
         let d = coeff(n);
@@ -389,7 +385,8 @@ impl DiscreteLinear {
     }
 
     /// The state now (x[k+1] after hit k's update).
-    pub fn state(&self) -> &[f64] {
+    #[cfg(test)]
+    pub(crate) fn state(&self) -> &[f64] {
         &self.x
     }
 }
@@ -500,7 +497,7 @@ impl Block for DiscreteLinear {
 // ---------------------------------------------------------------------------------------------
 // discrete_integrator
 
-pub static DISCRETE_INTEGRATOR: BlockType = BlockType {
+pub(crate) static DISCRETE_INTEGRATOR: BlockType = BlockType {
     name: "discrete_integrator",
     summary: "Discrete-time integrator, as Simulink's Discrete-Time Integrator with an explicit sample time T: y[0] = initial, then y[k] = y[k-1] + gain T u[k-1] (forward_euler), + gain T u[k] (backward_euler) or + gain T (u[k] + u[k-1])/2 (trapezoidal), clipped to [lower, upper] (Simulink's state realisation, so a limit clips the output and the state as there); held between hits. Not offered: accumulation mode, external reset and initial-condition ports, the state port. Linear model: exactly H(e^(sT)), gain T/(z - 1), gain T z/(z - 1) or (gain T/2)(z + 1)/(z - 1), 0 with the output on a limit and the input driving into it (Simulink's linearize rate-converts instead).",
     inputs: "u",
@@ -544,7 +541,7 @@ pub static DISCRETE_INTEGRATOR: BlockType = BlockType {
 
 /// The integration rule of a [`DiscreteIntegrator`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum IntegratorMethod {
+pub(crate) enum IntegratorMethod {
     /// `1/s ≈ T/(z - 1)`.
     ForwardEuler,
     /// `1/s ≈ T z/(z - 1)`.
@@ -555,7 +552,7 @@ pub enum IntegratorMethod {
 
 impl IntegratorMethod {
     /// From the YAML word.
-    pub fn parse(field: &str, word: &str) -> Result<IntegratorMethod, BuildError> {
+    pub(crate) fn parse(field: &str, word: &str) -> Result<IntegratorMethod, BuildError> {
         match word {
             "forward_euler" => Ok(IntegratorMethod::ForwardEuler),
             "backward_euler" => Ok(IntegratorMethod::BackwardEuler),
@@ -573,7 +570,7 @@ impl IntegratorMethod {
 /// `clip(x + kt u)` (backward Euler) or `clip(x + kt/2 u)` (trapezoidal); then the update
 /// `x = clip(y + kt u)`, `y` or `y + kt/2 u` respectively.
 #[derive(Clone, Debug)]
-pub struct DiscreteIntegrator {
+pub(crate) struct DiscreteIntegrator {
     method: IntegratorMethod,
     kt: f64,
     initial: f64,
@@ -587,7 +584,7 @@ pub struct DiscreteIntegrator {
 
 impl DiscreteIntegrator {
     /// Checks `lower <= upper`; `gain`, `initial` finite are the caller's.
-    pub fn new(
+    pub(crate) fn new(
         method: IntegratorMethod,
         gain: f64,
         initial: f64,

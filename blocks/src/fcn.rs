@@ -29,11 +29,11 @@ use blocksim_engine::registry::{
 use crate::util::{integer, numbered, ports_owned, signum0, static_model};
 
 /// Register `fcn`.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     registry.register(FCN);
 }
 
-pub static FCN: BlockType = BlockType {
+pub(crate) static FCN: BlockType = BlockType {
     name: "fcn",
     summary: "y = an expression of the inputs u1..un and the diagram's parameters, e.g. \"Kp*u1 - sin(u2)\" (direct feedthrough; abs, sign, min and max inside it are located zero crossings; linear model by exact differentiation).",
     inputs: "u1..un (n = `inputs`)",
@@ -292,7 +292,7 @@ fn chosen(kind: Corner, values: impl Iterator<Item = f64>) -> (usize, f64) {
 
 /// `fcn`.
 #[derive(Clone, Debug)]
-pub struct Fcn {
+pub(crate) struct Fcn {
     root: Node,
     inputs: usize,
     modes: Vec<CornerMode>,
@@ -301,7 +301,7 @@ pub struct Fcn {
 
 impl Fcn {
     /// Compile `text` with `inputs` inputs in `scope`.
-    pub fn new(text: &str, inputs: usize, scope: &Scope) -> Result<Fcn, BuildError> {
+    pub(crate) fn new(text: &str, inputs: usize, scope: &Scope) -> Result<Fcn, BuildError> {
         let parsed = expr::parse(text, scope.functions())
             .map_err(|e| BuildError::param("expr", describe_expr_error(text, &e)))?;
         let mut c = Compiler {

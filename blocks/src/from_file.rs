@@ -15,11 +15,11 @@ use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, Para
 use crate::util::{ports_owned, static_model};
 
 /// Register `from_file`.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     registry.register(FROM_FILE);
 }
 
-pub static FROM_FILE: BlockType = BlockType {
+pub(crate) static FROM_FILE: BlockType = BlockType {
     name: "from_file",
     summary: "Signals from a CSV file: a time column and value columns, one output per value column (named by its header), interpolated between the data times, which are breakpoints.",
     inputs: "none",
@@ -62,15 +62,22 @@ pub static FROM_FILE: BlockType = BlockType {
 /// How values between data times are found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DataInterpolation {
+    /// `"linear"`: the straight line between the data points on either side of `t` (a corner
+    /// at every data time).
     Linear,
+    /// `"zoh"`: the value at the last data time at or before `t` (a jump at every data time).
     Zoh,
 }
 
 /// How values outside the data times are found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DataExtrapolation {
+    /// `"hold"`: the first value before the first data time, the last after the last.
     Hold,
+    /// `"zero"`: 0 outside the data times.
     Zero,
+    /// `"linear"`: the line of the first or last segment continued (with `zoh`
+    /// interpolation, the same as `Hold`).
     Linear,
 }
 

@@ -14,28 +14,29 @@
 //!
 //! # What is here
 //!
-//! One module per family, each with its [`BlockType`](blocksim_engine::registry::BlockType)
+//! One module per family (private but for the four whose blocks are driven directly in
+//! tests: [`continuous`], [`sources`], [`rate_backlash`], [`from_file`]), each with its [`BlockType`](blocksim_engine::registry::BlockType)
 //! statics (the YAML name, a summary, the ports and every parameter as a
 //! [`ParamDoc`](blocksim_engine::registry::ParamDoc); that list *is* the validation of a
 //! block's fields) and its block structs:
 //!
 //! * [`sources`] — `constant`, `step`, `ramp`, `sine`, `pulse`, `clock`, `uniform_noise`,
 //!   `gaussian_noise`, `chirp`;
-//! * [`math`] — `gain`, `sum`, `product`, `abs`, `sign`, `min_max`;
+//! * `math` — `gain`, `sum`, `product`, `abs`, `sign`, `min_max`;
 //! * [`continuous`] — `integrator`, `integrator_limited`, `transfer_fcn`, `state_space`,
 //!   `transport_delay`, `variable_transport_delay`;
-//! * [`nonlinear`] — `saturation`, `saturation_dynamic`;
-//! * [`discontinuities`] — `dead_zone`, `relay`, `quantizer`, `coulomb_viscous_friction`;
+//! * `nonlinear` — `saturation`, `saturation_dynamic`;
+//! * `discontinuities` — `dead_zone`, `relay`, `quantizer`, `coulomb_viscous_friction`;
 //! * [`rate_backlash`] — `rate_limiter`, `backlash` (corners that depend on the input's rate);
-//! * [`routing`] — `switch`;
-//! * [`lookup`] — `lookup_1d`, `lookup_2d`;
-//! * [`fcn`] — `fcn` (an expression of the inputs);
-//! * [`pid`] — `pid` (continuous or, with `sample_time`, discrete; 1DOF or 2DOF) and
+//! * `routing` — `switch`;
+//! * `lookup` — `lookup_1d`, `lookup_2d`;
+//! * `fcn` — `fcn` (an expression of the inputs);
+//! * `pid` — `pid` (continuous or, with `sample_time`, discrete; 1DOF or 2DOF) and
 //!   `discrete_pid` (the same block, `sample_time` required);
 //! * [`from_file`] — `from_file` (CSV data as signals);
-//! * [`discrete`] — `zero_order_hold`, `unit_delay`, `discrete_transfer_fcn`,
+//! * `discrete` — `zero_order_hold`, `unit_delay`, `discrete_transfer_fcn`,
 //!   `discrete_state_space`, `discrete_integrator`;
-//! * [`structural`] — `inport`, `outport` (subsystem markers the loader resolves into wires).
+//! * `structural` — `inport`, `outport` (subsystem markers the loader resolves into wires).
 //!
 //! # Conventions
 //!
@@ -50,21 +51,26 @@
 //!   `LinearModel::mode`; sources have empty models (exogenous signals).
 //! * No allocation in `output`, `derivative` or `zero_crossings`.
 
+#![warn(missing_docs)]
+
 use blocksim_engine::registry::Registry;
 
+// Public only where a block is driven directly from outside the crate (its tests, the
+// rate-limiter/backlash property tests of the workspace); everything else is reached through
+// the registry.
 pub mod continuous;
-pub mod discontinuities;
-pub mod discrete;
-pub mod fcn;
+mod discontinuities;
+mod discrete;
+mod fcn;
 pub mod from_file;
-pub mod lookup;
-pub mod math;
-pub mod nonlinear;
-pub mod pid;
+mod lookup;
+mod math;
+mod nonlinear;
+mod pid;
 pub mod rate_backlash;
-pub mod routing;
+mod routing;
 pub mod sources;
-pub mod structural;
+mod structural;
 mod util;
 
 /// Register every standard block type, in the order `blocksim blocks` lists them.

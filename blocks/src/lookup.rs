@@ -19,7 +19,7 @@ use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, Para
 use crate::util::static_model;
 
 /// Register the lookup tables, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     for t in [&LOOKUP_1D, &LOOKUP_2D] {
         registry.register(*t);
     }
@@ -28,7 +28,7 @@ pub fn register(registry: &mut Registry) {
 const INTERPOLATION_DOC: &str = "\"linear\" (segments between breakpoints), \"nearest\" (the value of the nearest breakpoint; halfway goes to the higher one), \"flat\" (the value of the breakpoint at or below the input) or \"cubic_spline\" (the natural cubic spline: zero second derivative at both ends; Simulink's spline end conditions may differ).";
 const EXTRAPOLATION_DOC: &str = "Beyond the breakpoints: \"clip\" (the end value) or \"linear\" (the end segment's line; for cubic_spline the line with the spline's end slope). `flat` and `nearest` allow only \"clip\", as in Simulink.";
 
-pub static LOOKUP_1D: BlockType = BlockType {
+pub(crate) static LOOKUP_1D: BlockType = BlockType {
     name: "lookup_1d",
     summary: "1-D lookup table, as Simulink's n-D Lookup Table with one dimension: y = table(u) interpolated between strictly increasing breakpoints (corners and jumps are located zero crossings).",
     inputs: "u",
@@ -62,7 +62,7 @@ pub static LOOKUP_1D: BlockType = BlockType {
     build: build_lookup_1d,
 };
 
-pub static LOOKUP_2D: BlockType = BlockType {
+pub(crate) static LOOKUP_2D: BlockType = BlockType {
     name: "lookup_2d",
     summary: "2-D lookup table, as Simulink's 2-D Lookup Table: y = table(u1, u2), u1 along the rows and u2 along the columns (bilinear, nearest, flat or bicubic natural spline; corners and jumps are located zero crossings).",
     inputs: "u1 (selects the row), u2 (selects the column)",
@@ -104,7 +104,7 @@ pub static LOOKUP_2D: BlockType = BlockType {
 
 /// How values between breakpoints are found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Interpolation {
+pub(crate) enum Interpolation {
     Linear,
     Nearest,
     Flat,
@@ -113,7 +113,7 @@ pub enum Interpolation {
 
 /// How values beyond the breakpoints are found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Extrapolation {
+pub(crate) enum Extrapolation {
     Clip,
     Linear,
 }
@@ -393,7 +393,7 @@ fn blend(table: &[f64], w: Weights) -> (f64, f64) {
 
 /// `lookup_1d`: mode = region of `u` on its axis; `z` = the switch points either side.
 #[derive(Clone, Debug)]
-pub struct Lookup1d {
+pub(crate) struct Lookup1d {
     axis: Axis,
     table: Vec<f64>,
     /// Natural-spline second derivatives at the breakpoints (`cubic_spline` only).
@@ -403,7 +403,7 @@ pub struct Lookup1d {
 }
 
 impl Lookup1d {
-    pub fn new(
+    pub(crate) fn new(
         breakpoints: Vec<f64>,
         table: Vec<f64>,
         interpolation: Interpolation,
@@ -434,11 +434,6 @@ impl Lookup1d {
             region: 0,
             tie: None,
         })
-    }
-
-    /// The current region (mode): the number of switch points at or below the input.
-    pub fn region(&self) -> usize {
-        self.region
     }
 
     /// Value and slope of the spline on segment `k` at `u`.
@@ -537,7 +532,7 @@ impl Block for Lookup1d {
 /// `lookup_2d`: a region per axis; `z` = the three switch points of the row axis (u1), then
 /// the three of the column axis (u2).
 #[derive(Clone, Debug)]
-pub struct Lookup2d {
+pub(crate) struct Lookup2d {
     rows: Axis,
     cols: Axis,
     /// Row-major, `rows x cols`.
@@ -551,7 +546,7 @@ pub struct Lookup2d {
 }
 
 impl Lookup2d {
-    pub fn new(
+    pub(crate) fn new(
         row_breakpoints: Vec<f64>,
         column_breakpoints: Vec<f64>,
         table: Vec<Vec<f64>>,
@@ -613,11 +608,6 @@ impl Lookup2d {
             region: [0, 0],
             tie: [None, None],
         })
-    }
-
-    /// The current regions (row axis, column axis).
-    pub fn regions(&self) -> [usize; 2] {
-        self.region
     }
 
     /// Value and the two partial derivatives in regions `(r, c)`.

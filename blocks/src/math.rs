@@ -22,7 +22,7 @@ use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, Para
 use crate::util::{integer, numbered, ports_owned, signum0, static_model};
 
 /// Register the math blocks, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     for t in [&GAIN, &SUM, &PRODUCT, &ABS, &SIGN, &MIN_MAX] {
         registry.register(*t);
     }
@@ -31,7 +31,7 @@ pub fn register(registry: &mut Registry) {
 // ---------------------------------------------------------------------------------------------
 // gain
 
-pub static GAIN: BlockType = BlockType {
+pub(crate) static GAIN: BlockType = BlockType {
     name: "gain",
     summary: "Gain: y = gain u.",
     inputs: "u",
@@ -47,7 +47,7 @@ pub static GAIN: BlockType = BlockType {
 
 /// `y = k u`.
 #[derive(Clone, Debug)]
-pub struct Gain {
+pub(crate) struct Gain {
     pub gain: f64,
 }
 
@@ -72,7 +72,7 @@ impl Block for Gain {
 // ---------------------------------------------------------------------------------------------
 // sum
 
-pub static SUM: BlockType = BlockType {
+pub(crate) static SUM: BlockType = BlockType {
     name: "sum",
     summary: "Sum: y = Σ ±u_i, one input per sign.",
     inputs: "in1..inN, one per character of `signs`",
@@ -88,13 +88,13 @@ pub static SUM: BlockType = BlockType {
 
 /// `y = Σ w_i u_i` with `w_i = ±1`.
 #[derive(Clone, Debug)]
-pub struct Sum {
+pub(crate) struct Sum {
     weights: Vec<f64>,
 }
 
 impl Sum {
     /// From a string of '+' and '-'.
-    pub fn new(signs: &str) -> Result<Sum, BuildError> {
+    pub(crate) fn new(signs: &str) -> Result<Sum, BuildError> {
         if signs.is_empty() {
             return Err(BuildError::param(
                 "signs",
@@ -113,11 +113,6 @@ impl Sum {
             })
             .collect::<Result<Vec<f64>, _>>()?;
         Ok(Sum { weights })
-    }
-
-    /// The ±1 weight of each input.
-    pub fn weights(&self) -> &[f64] {
-        &self.weights
     }
 }
 
@@ -140,7 +135,7 @@ impl Block for Sum {
 // ---------------------------------------------------------------------------------------------
 // product
 
-pub static PRODUCT: BlockType = BlockType {
+pub(crate) static PRODUCT: BlockType = BlockType {
     name: "product",
     summary: "Product: y = Π u_i or 1/u_i, one input per operator (division by zero gives inf).",
     inputs: "in1..inN, one per character of `ops`",
@@ -156,14 +151,14 @@ pub static PRODUCT: BlockType = BlockType {
 
 /// `y = Π u_i^{±1}`.
 #[derive(Clone, Debug)]
-pub struct Product {
+pub(crate) struct Product {
     /// `true` for a divisor.
     divide: Vec<bool>,
 }
 
 impl Product {
     /// From a string of '*' and '/'.
-    pub fn new(ops: &str) -> Result<Product, BuildError> {
+    pub(crate) fn new(ops: &str) -> Result<Product, BuildError> {
         if ops.is_empty() {
             return Err(BuildError::param(
                 "ops",
@@ -226,7 +221,7 @@ impl Block for Product {
 // ---------------------------------------------------------------------------------------------
 // abs
 
-pub static ABS: BlockType = BlockType {
+pub(crate) static ABS: BlockType = BlockType {
     name: "abs",
     summary: "Absolute value: y = |u| (zero crossing at u = 0; the sign is frozen within a step).",
     inputs: "u",
@@ -237,7 +232,7 @@ pub static ABS: BlockType = BlockType {
 
 /// `y = |u|`. Mode: `u >= 0` at the last event; inside a step `y = ±u`, `z = u`.
 #[derive(Clone, Debug)]
-pub struct Abs {
+pub(crate) struct Abs {
     nonnegative: bool,
     /// `u == 0` exactly at the last event: output `|u|` (see the module docs).
     tie: bool,
@@ -252,12 +247,7 @@ impl Default for Abs {
     }
 }
 
-impl Abs {
-    /// The current mode: is the output `+u`?
-    pub fn nonnegative(&self) -> bool {
-        self.nonnegative
-    }
-}
+impl Abs {}
 
 fn build_abs(_args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(Abs::default()))
@@ -299,7 +289,7 @@ impl Block for Abs {
 // ---------------------------------------------------------------------------------------------
 // sign
 
-pub static SIGN: BlockType = BlockType {
+pub(crate) static SIGN: BlockType = BlockType {
     name: "sign",
     summary: "Sign: y = -1, 0 or +1 as u < 0, u = 0, u > 0 (zero crossing at u = 0; frozen within a step).",
     inputs: "u",
@@ -310,7 +300,7 @@ pub static SIGN: BlockType = BlockType {
 
 /// `y = sign(u)`; the mode is the output value, chosen at events; `z = u`.
 #[derive(Clone, Debug, Default)]
-pub struct Sign {
+pub(crate) struct Sign {
     value: f64,
     /// `u == 0` exactly at the last event: output `sign(u)` itself (see the module docs).
     tie: bool,
@@ -318,7 +308,7 @@ pub struct Sign {
 
 impl Sign {
     /// The current mode (the output): -1, 0 or 1.
-    pub fn value(&self) -> f64 {
+    pub(crate) fn value(&self) -> f64 {
         self.value
     }
 }
@@ -360,7 +350,7 @@ impl Block for Sign {
 // ---------------------------------------------------------------------------------------------
 // min_max
 
-pub static MIN_MAX: BlockType = BlockType {
+pub(crate) static MIN_MAX: BlockType = BlockType {
     name: "min_max",
     summary: "Minimum or maximum of the inputs (the selected input is frozen within a step; a zero crossing when another overtakes it).",
     inputs: "in1..inN (N = `inputs`)",
@@ -386,7 +376,7 @@ pub static MIN_MAX: BlockType = BlockType {
 /// `z_i = u_a - u_i` for max (`u_i - u_a` for min), `>= 0` while `a` is the right choice;
 /// `z_a = 1`. When another input overtakes, its `z_i` turns negative.
 #[derive(Clone, Debug)]
-pub struct MinMax {
+pub(crate) struct MinMax {
     max: bool,
     n: usize,
     active: usize,
@@ -396,7 +386,7 @@ pub struct MinMax {
 }
 
 impl MinMax {
-    pub fn new(max: bool, n: usize) -> MinMax {
+    pub(crate) fn new(max: bool, n: usize) -> MinMax {
         MinMax {
             max,
             n,
@@ -405,7 +395,8 @@ impl MinMax {
         }
     }
     /// The current mode: index of the selected input.
-    pub fn active(&self) -> usize {
+    #[cfg(test)]
+    pub(crate) fn active(&self) -> usize {
         self.active
     }
     /// Does `a` beat `b` strictly?

@@ -16,7 +16,7 @@ use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, Para
 use crate::util::{not_nan, ordered_limits, static_model};
 
 /// Register the discontinuity blocks, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     for t in [&SATURATION, &SATURATION_DYNAMIC] {
         registry.register(*t);
     }
@@ -24,7 +24,7 @@ pub fn register(registry: &mut Registry) {
 
 /// The mode of a saturation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SatMode {
+pub(crate) enum SatMode {
     /// Output the lower limit.
     Lower,
     /// Output the input.
@@ -46,7 +46,7 @@ impl SatMode {
 // ---------------------------------------------------------------------------------------------
 // saturation
 
-pub static SATURATION: BlockType = BlockType {
+pub(crate) static SATURATION: BlockType = BlockType {
     name: "saturation",
     summary: "Saturation: y = min(max(u, lower), upper) (zero crossings at both limits; mode frozen within a step).",
     inputs: "u",
@@ -70,7 +70,7 @@ pub static SATURATION: BlockType = BlockType {
 
 /// Fixed-limit saturation; `z = [u - lower, u - upper]`.
 #[derive(Clone, Debug)]
-pub struct Saturation {
+pub(crate) struct Saturation {
     pub lower: f64,
     pub upper: f64,
     mode: SatMode,
@@ -80,7 +80,7 @@ pub struct Saturation {
 
 impl Saturation {
     /// Checks `lower <= upper` (equal allowed), neither NaN, `lower < inf`, `upper > -inf`.
-    pub fn new(lower: f64, upper: f64) -> Result<Saturation, BuildError> {
+    pub(crate) fn new(lower: f64, upper: f64) -> Result<Saturation, BuildError> {
         if lower.is_nan() || lower == f64::INFINITY {
             return Err(BuildError::param(
                 "lower",
@@ -103,7 +103,8 @@ impl Saturation {
     }
 
     /// The current mode.
-    pub fn mode(&self) -> SatMode {
+    #[cfg(test)]
+    pub(crate) fn mode(&self) -> SatMode {
         self.mode
     }
 }
@@ -161,7 +162,7 @@ impl Block for Saturation {
 // ---------------------------------------------------------------------------------------------
 // saturation_dynamic
 
-pub static SATURATION_DYNAMIC: BlockType = BlockType {
+pub(crate) static SATURATION_DYNAMIC: BlockType = BlockType {
     name: "saturation_dynamic",
     summary: "Saturation with limits from signals: y = min(max(u, lo), up); when lo > up the upper limit wins (y = up).",
     inputs: "up, u, lo (in this port order, as Simulink's Saturation Dynamic)",
@@ -174,7 +175,7 @@ pub static SATURATION_DYNAMIC: BlockType = BlockType {
 /// `z = [u - up, u - lo, up - lo]`: the third catches the limits crossing each other, which
 /// switches the mode when `lo > up` (where the upper limit wins).
 #[derive(Clone, Debug)]
-pub struct SaturationDynamic {
+pub(crate) struct SaturationDynamic {
     mode: SatMode,
     /// Two of `u`, `up`, `lo` were exactly equal at the last event: output the exact formula.
     tie: bool,
@@ -191,7 +192,8 @@ impl Default for SaturationDynamic {
 
 impl SaturationDynamic {
     /// The current mode.
-    pub fn mode(&self) -> SatMode {
+    #[cfg(test)]
+    pub(crate) fn mode(&self) -> SatMode {
         self.mode
     }
 }

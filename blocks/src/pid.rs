@@ -41,12 +41,12 @@ use crate::nonlinear::SatMode;
 use crate::util::{integer, ordered_limits};
 
 /// Register `pid` and `discrete_pid`.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     registry.register(PID);
     registry.register(DISCRETE_PID);
 }
 
-pub static PID: BlockType = BlockType {
+pub(crate) static PID: BlockType = BlockType {
     name: "pid",
     summary: "PID controller, as Simulink's PID Controller (dof: 1, input u = error) or PID Controller (2DOF) (dof: 2, inputs r, y): P (b r - y) + I/s (r - y) + D N s/(s + N) (c r - y), saturated to [lower, upper] with anti-windup; continuous, or discrete with `sample_time` (1/s becomes the integrator_method's and filter_method's F(z), states updated after the hit's outputs, output held between hits).",
     inputs: "u (dof: 1, the error) or r, y (dof: 2, setpoint and measurement)",
@@ -168,7 +168,7 @@ const DISCRETE_PID_PARAMS: [ParamDoc; 16] = {
     params
 };
 
-pub static DISCRETE_PID: BlockType = BlockType {
+pub(crate) static DISCRETE_PID: BlockType = BlockType {
     name: "discrete_pid",
     summary: "Discrete PID controller, as Simulink's Discrete PID Controller: the discrete form of `pid` (the same block and fields, `sample_time` required): 1/s in the integral term and the derivative filter becomes the integrator_method's and filter_method's F(z), states updated after the hit's outputs, output held between hits.",
     inputs: "u (dof: 1, the error) or r, y (dof: 2, setpoint and measurement)",
@@ -190,7 +190,7 @@ fn build_discrete_pid(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError
 
 /// Anti-windup method.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum AntiWindup {
+pub(crate) enum AntiWindup {
     None,
     Clamping,
     BackCalculation(f64),
@@ -198,7 +198,7 @@ pub enum AntiWindup {
 
 /// `pid`.
 #[derive(Clone, Debug)]
-pub struct Pid {
+pub(crate) struct Pid {
     two_dof: bool,
     /// Effective parallel gains (the ideal form's P I and P D already multiplied).
     p: f64,
@@ -265,16 +265,6 @@ impl Pid {
                 SatMode::Lower => q < 0.0,
                 SatMode::Linear => false,
             }
-    }
-
-    /// The current saturation mode.
-    pub fn mode(&self) -> SatMode {
-        self.mode
-    }
-
-    /// Is the integrator held by clamping?
-    pub fn clamped(&self) -> bool {
-        self.clamped
     }
 }
 
@@ -573,7 +563,7 @@ struct PidGains {
 /// Simulink's discrete PID (see the module docs): the output at a hit from the states and the
 /// inputs at the hit, held until the next; the states advance after every output of the hit.
 #[derive(Clone, Debug)]
-pub struct DiscretePid {
+pub(crate) struct DiscretePid {
     gains: PidGains,
     lower: f64,
     upper: f64,

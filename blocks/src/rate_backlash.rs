@@ -17,7 +17,7 @@ use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, Para
 use crate::util::static_model;
 
 /// Register `rate_limiter` and `backlash`, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     for t in [&RATE_LIMITER, &BACKLASH] {
         registry.register(*t);
     }
@@ -25,7 +25,7 @@ pub fn register(registry: &mut Registry) {
 
 /// Relative size below which a difference between the input at a landing and the output just
 /// before it is rounding (the solver's and the location's), not a jump.
-pub const JUMP_TOLERANCE: f64 = 1e-9;
+pub(crate) const JUMP_TOLERANCE: f64 = 1e-9;
 
 fn jump_tolerance(a: f64, b: f64) -> f64 {
     JUMP_TOLERANCE * 1f64.max(a.abs()).max(b.abs())
@@ -43,7 +43,7 @@ fn left_output(last: Option<(f64, f64)>, t: f64, current: f64) -> f64 {
 // ---------------------------------------------------------------------------------------------
 // rate_limiter
 
-pub static RATE_LIMITER: BlockType = BlockType {
+pub(crate) static RATE_LIMITER: BlockType = BlockType {
     name: "rate_limiter",
     summary: "Rate limiter, continuous and exact: y follows u while falling <= du/dt <= rising, otherwise ramps at the limit (slope `rising` or `falling`) until it meets u; y(start) = u(start). Every corner is a located event (the input's slope crossing a limit, the ramp meeting the input) and a jump of u makes y ramp from its value before the jump. Unlike Simulink's continuous Rate Limiter, which limits (u(i) - y(i-1))/(t(i) - t(i-1)) per major step and so depends on the step size, this output is the exact limited signal. Linear model: 1 while tracking, 0 while ramping (the ramp is a signal of time).",
     inputs: "u",
@@ -210,7 +210,7 @@ impl Block for RateLimiter {
 // ---------------------------------------------------------------------------------------------
 // backlash
 
-pub static BACKLASH: BlockType = BlockType {
+pub(crate) static BACKLASH: BlockType = BlockType {
     name: "backlash",
     summary: "Backlash, as Simulink's: a play of `width` centred on the output; disengaged the output holds, engaged (the input pushing on either end of the play) it is u - width/2 going up or u + width/2 going down. Corners are located events: engaging where u reaches an end of the play, disengaging where du/dt changes sign; a jump of u while engaged moves the output with it (or leaves it held inside the play). Linear model: 1 engaged, 0 disengaged.",
     inputs: "u",

@@ -12,11 +12,11 @@ use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, Para
 use crate::util::static_model;
 
 /// Register the routing blocks, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     registry.register(SWITCH);
 }
 
-pub static SWITCH: BlockType = BlockType {
+pub(crate) static SWITCH: BlockType = BlockType {
     name: "switch",
     summary: "Switch, as Simulink's: y = in1 when ctrl meets the criterion, else in2 (the change of choice is a located zero crossing).",
     inputs: "in1, ctrl, in2 (in this port order, as Simulink's u1, u2, u3)",
@@ -40,7 +40,7 @@ pub static SWITCH: BlockType = BlockType {
 
 /// When `in1` passes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Criterion {
+pub(crate) enum Criterion {
     /// `ctrl >= threshold`
     AtLeast,
     /// `ctrl > threshold`
@@ -51,7 +51,7 @@ pub enum Criterion {
 
 /// `switch`; ports `in1, ctrl, in2`, `z = [ctrl - threshold]` (`[ctrl]` for `u2 != 0`).
 #[derive(Clone, Debug)]
-pub struct Switch {
+pub(crate) struct Switch {
     pub criterion: Criterion,
     pub threshold: f64,
     first: bool,
@@ -64,7 +64,7 @@ const CTRL: usize = 1;
 const IN2: usize = 2;
 
 impl Switch {
-    pub fn new(criterion: Criterion, threshold: f64) -> Switch {
+    pub(crate) fn new(criterion: Criterion, threshold: f64) -> Switch {
         let threshold = if criterion == Criterion::NonZero {
             0.0
         } else {
@@ -76,11 +76,6 @@ impl Switch {
             first: false,
             tie: false,
         }
-    }
-
-    /// Does `in1` pass now (the frozen choice)?
-    pub fn passes_first(&self) -> bool {
-        self.first
     }
 
     fn passes(&self, ctrl: f64) -> bool {

@@ -22,7 +22,7 @@ use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, Para
 use crate::util::{integer, non_negative, positive, source_model};
 
 /// Register the sources, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     for t in [
         &CONSTANT,
         &STEP,
@@ -45,7 +45,7 @@ fn source_ports() -> Ports {
 // ---------------------------------------------------------------------------------------------
 // constant
 
-pub static CONSTANT: BlockType = BlockType {
+pub(crate) static CONSTANT: BlockType = BlockType {
     name: "constant",
     summary: "Constant output: y = value.",
     inputs: "none",
@@ -61,8 +61,8 @@ pub static CONSTANT: BlockType = BlockType {
 
 /// `y = value`.
 #[derive(Clone, Debug)]
-pub struct Constant {
-    pub value: f64,
+pub(crate) struct Constant {
+    pub(crate) value: f64,
 }
 
 fn build_constant(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
@@ -86,7 +86,7 @@ impl Block for Constant {
 // ---------------------------------------------------------------------------------------------
 // step
 
-pub static STEP: BlockType = BlockType {
+pub(crate) static STEP: BlockType = BlockType {
     name: "step",
     summary: "Step: y = initial for t < time, final for t >= time (breakpoint at `time`).",
     inputs: "none",
@@ -128,15 +128,15 @@ fn once_after(time: f64, after: f64) -> Option<f64> {
 
 /// A step at `time`. The mode `switched` is set by `take_breakpoint` only.
 #[derive(Clone, Debug)]
-pub struct Step {
-    pub time: f64,
-    pub initial: f64,
-    pub final_value: f64,
+pub(crate) struct Step {
+    pub(crate) time: f64,
+    pub(crate) initial: f64,
+    pub(crate) final_value: f64,
     switched: bool,
 }
 
 impl Step {
-    pub fn new(time: f64, initial: f64, final_value: f64) -> Step {
+    pub(crate) fn new(time: f64, initial: f64, final_value: f64) -> Step {
         Step {
             time,
             initial,
@@ -145,7 +145,8 @@ impl Step {
         }
     }
     /// The current mode: has the step happened?
-    pub fn switched(&self) -> bool {
+    #[cfg(test)]
+    pub(crate) fn switched(&self) -> bool {
         self.switched
     }
 }
@@ -183,7 +184,7 @@ impl Block for Step {
 // ---------------------------------------------------------------------------------------------
 // ramp
 
-pub static RAMP: BlockType = BlockType {
+pub(crate) static RAMP: BlockType = BlockType {
     name: "ramp",
     summary: "Ramp: y = initial for t < start, initial + slope (t - start) after (breakpoint at `start`).",
     inputs: "none",
@@ -213,25 +214,21 @@ pub static RAMP: BlockType = BlockType {
 
 /// A ramp from `start`. The mode `started` is set by `take_breakpoint` only.
 #[derive(Clone, Debug)]
-pub struct Ramp {
-    pub slope: f64,
-    pub start: f64,
-    pub initial: f64,
+pub(crate) struct Ramp {
+    pub(crate) slope: f64,
+    pub(crate) start: f64,
+    pub(crate) initial: f64,
     started: bool,
 }
 
 impl Ramp {
-    pub fn new(slope: f64, start: f64, initial: f64) -> Ramp {
+    pub(crate) fn new(slope: f64, start: f64, initial: f64) -> Ramp {
         Ramp {
             slope,
             start,
             initial,
             started: false,
         }
-    }
-    /// The current mode.
-    pub fn started(&self) -> bool {
-        self.started
     }
 }
 
@@ -268,7 +265,7 @@ impl Block for Ramp {
 // ---------------------------------------------------------------------------------------------
 // sine
 
-pub static SINE: BlockType = BlockType {
+pub(crate) static SINE: BlockType = BlockType {
     name: "sine",
     summary: "Sine wave: y = bias + amplitude sin(frequency t + phase).",
     inputs: "none",
@@ -304,11 +301,11 @@ pub static SINE: BlockType = BlockType {
 
 /// `y = bias + amplitude sin(frequency t + phase)`.
 #[derive(Clone, Debug)]
-pub struct Sine {
-    pub amplitude: f64,
-    pub frequency: f64,
-    pub phase: f64,
-    pub bias: f64,
+pub(crate) struct Sine {
+    pub(crate) amplitude: f64,
+    pub(crate) frequency: f64,
+    pub(crate) phase: f64,
+    pub(crate) bias: f64,
 }
 
 fn build_sine(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
@@ -335,7 +332,7 @@ impl Block for Sine {
 // ---------------------------------------------------------------------------------------------
 // pulse
 
-pub static PULSE: BlockType = BlockType {
+pub(crate) static PULSE: BlockType = BlockType {
     name: "pulse",
     summary: "Pulse train: y = amplitude on [delay + k period, delay + (k + width) period), k = 0, 1, ..., else 0 (breakpoint at every edge).",
     inputs: "none",
@@ -371,17 +368,22 @@ pub static PULSE: BlockType = BlockType {
 
 /// A pulse train; the mode `on` is set by `take_breakpoint` only.
 #[derive(Clone, Debug)]
-pub struct Pulse {
-    pub amplitude: f64,
-    pub period: f64,
-    pub width: f64,
-    pub delay: f64,
+pub(crate) struct Pulse {
+    pub(crate) amplitude: f64,
+    pub(crate) period: f64,
+    pub(crate) width: f64,
+    pub(crate) delay: f64,
     on: bool,
 }
 
 impl Pulse {
     /// Checks `period > 0`, `0 < width < 1`, `delay >= 0`.
-    pub fn new(amplitude: f64, period: f64, width: f64, delay: f64) -> Result<Pulse, BuildError> {
+    pub(crate) fn new(
+        amplitude: f64,
+        period: f64,
+        width: f64,
+        delay: f64,
+    ) -> Result<Pulse, BuildError> {
         positive("period", period)?;
         if !(width > 0.0 && width < 1.0) {
             return Err(BuildError::param(
@@ -411,7 +413,7 @@ impl Pulse {
 
     /// Is the pulse on at `t`? Uses the same edge formulas as [`Block::next_breakpoint`], so at
     /// an edge it gives the right-side value exactly.
-    pub fn is_on_at(&self, t: f64) -> bool {
+    pub(crate) fn is_on_at(&self, t: f64) -> bool {
         if t < self.delay {
             return false;
         }
@@ -426,7 +428,8 @@ impl Pulse {
     }
 
     /// The current mode.
-    pub fn on(&self) -> bool {
+    #[cfg(test)]
+    pub(crate) fn on(&self) -> bool {
         self.on
     }
 }
@@ -479,7 +482,7 @@ impl Block for Pulse {
 // ---------------------------------------------------------------------------------------------
 // clock
 
-pub static CLOCK: BlockType = BlockType {
+pub(crate) static CLOCK: BlockType = BlockType {
     name: "clock",
     summary: "Simulation time: y = t.",
     inputs: "none",
@@ -490,7 +493,7 @@ pub static CLOCK: BlockType = BlockType {
 
 /// `y = t`.
 #[derive(Clone, Debug, Default)]
-pub struct Clock;
+pub(crate) struct Clock;
 
 fn build_clock(_args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(Clock))
@@ -511,7 +514,7 @@ impl Block for Clock {
 // ---------------------------------------------------------------------------------------------
 // uniform_noise
 
-pub static UNIFORM_NOISE: BlockType = BlockType {
+pub(crate) static UNIFORM_NOISE: BlockType = BlockType {
     name: "uniform_noise",
     summary: "Uniform random numbers in [min, max), a new one at every sample hit, held in between (deterministic SplitMix64 from `seed`).",
     inputs: "none",
@@ -549,16 +552,16 @@ pub static UNIFORM_NOISE: BlockType = BlockType {
 /// Hand-written on purpose: the sequence for a seed is fixed by these few lines, identical on
 /// every platform and unaffected by any crate's version.
 #[derive(Clone, Debug)]
-pub struct SplitMix64 {
+pub(crate) struct SplitMix64 {
     state: u64,
 }
 
 impl SplitMix64 {
-    pub fn new(seed: u64) -> SplitMix64 {
+    pub(crate) fn new(seed: u64) -> SplitMix64 {
         SplitMix64 { state: seed }
     }
 
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -567,7 +570,7 @@ impl SplitMix64 {
     }
 
     /// Uniform in `[0, 1)`, from the top 53 bits.
-    pub fn next_f64(&mut self) -> f64 {
+    pub(crate) fn next_f64(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 }
@@ -575,10 +578,10 @@ impl SplitMix64 {
 /// Held uniform noise. The value before the first sample hit is already a draw (made at
 /// construction); each hit draws the next one.
 #[derive(Clone, Debug)]
-pub struct UniformNoise {
-    pub min: f64,
-    pub max: f64,
-    pub sample_time: f64,
+pub(crate) struct UniformNoise {
+    pub(crate) min: f64,
+    pub(crate) max: f64,
+    pub(crate) sample_time: f64,
     seed: u64,
     rng: SplitMix64,
     value: f64,
@@ -586,7 +589,7 @@ pub struct UniformNoise {
 
 impl UniformNoise {
     /// Checks `min <= max` and `sample_time > 0`.
-    pub fn new(
+    pub(crate) fn new(
         min: f64,
         max: f64,
         seed: u64,
@@ -618,7 +621,8 @@ impl UniformNoise {
     }
 
     /// The value held now.
-    pub fn value(&self) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn value(&self) -> f64 {
         self.value
     }
 }
@@ -668,7 +672,7 @@ impl Block for UniformNoise {
 // ---------------------------------------------------------------------------------------------
 // chirp
 
-pub static CHIRP: BlockType = BlockType {
+pub(crate) static CHIRP: BlockType = BlockType {
     name: "chirp",
     summary: "Linear chirp, as Simulink's Chirp Signal (with an amplitude): y = amplitude sin(2π (f0 t + (f1 - f0) t² / (2 t1))), the frequency f0 at t = 0 and f1 at t = t1 (simulation time), changing at the same rate after t1.",
     inputs: "none",
@@ -705,19 +709,14 @@ pub static CHIRP: BlockType = BlockType {
 /// `chirp`: phase `2π (f0 t + (f1 - f0) t² / (2 t1))`, so the instantaneous frequency
 /// (phase rate / 2π) is `f0 + (f1 - f0) t / t1`.
 #[derive(Clone, Debug)]
-pub struct Chirp {
-    pub amplitude: f64,
-    pub f0: f64,
-    pub f1: f64,
-    pub t1: f64,
+pub(crate) struct Chirp {
+    pub(crate) amplitude: f64,
+    pub(crate) f0: f64,
+    pub(crate) f1: f64,
+    pub(crate) t1: f64,
 }
 
-impl Chirp {
-    /// The instantaneous frequency at `t`, in Hz.
-    pub fn frequency(&self, t: f64) -> f64 {
-        self.f0 + (self.f1 - self.f0) * t / self.t1
-    }
-}
+impl Chirp {}
 
 fn build_chirp(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(Chirp {
@@ -744,7 +743,7 @@ impl Block for Chirp {
 // ---------------------------------------------------------------------------------------------
 // gaussian_noise
 
-pub static GAUSSIAN_NOISE: BlockType = BlockType {
+pub(crate) static GAUSSIAN_NOISE: BlockType = BlockType {
     name: "gaussian_noise",
     summary: "Normally distributed random numbers, as Simulink's Random Number: a new one at every sample hit, held in between (deterministic: SplitMix64 and the polar method with a hand-written logarithm, the same sequence on every platform).",
     inputs: "none",
@@ -812,9 +811,9 @@ pub fn portable_ln(x: f64) -> f64 {
 /// the first sample hit is already a draw.
 #[derive(Clone, Debug)]
 pub struct GaussianNoise {
-    pub mean: f64,
-    pub variance: f64,
-    pub sample_time: f64,
+    pub(crate) mean: f64,
+    pub(crate) variance: f64,
+    pub(crate) sample_time: f64,
     seed: u64,
     rng: SplitMix64,
     /// The second normal of the last pair, not used yet.
@@ -846,7 +845,7 @@ impl GaussianNoise {
     }
 
     /// The next standard normal.
-    pub fn standard_normal(&mut self) -> f64 {
+    pub(crate) fn standard_normal(&mut self) -> f64 {
         if let Some(z) = self.spare.take() {
             return z;
         }

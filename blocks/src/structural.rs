@@ -12,12 +12,12 @@ use blocksim_engine::registry::{BlockArgs, BlockType, BuildError, ParamDoc, Para
 use crate::util::{integer, static_model};
 
 /// Register the structural markers, in listing order.
-pub fn register(registry: &mut Registry) {
+pub(crate) fn register(registry: &mut Registry) {
     registry.register(INPORT);
     registry.register(OUTPORT);
 }
 
-pub static INPORT: BlockType = BlockType {
+pub(crate) static INPORT: BlockType = BlockType {
     name: "inport",
     summary:
         "Subsystem input: inside a subsystem file, the signal the parent connects to this port.",
@@ -32,7 +32,7 @@ pub static INPORT: BlockType = BlockType {
     build: build_inport,
 };
 
-pub static OUTPORT: BlockType = BlockType {
+pub(crate) static OUTPORT: BlockType = BlockType {
     name: "outport",
     summary:
         "Subsystem output: inside a subsystem file, the signal the subsystem exposes on this port.",
@@ -54,24 +54,23 @@ fn port(args: &BlockArgs) -> Result<Option<u64>, BuildError> {
         .transpose()
 }
 
-/// An `inport` built on its own: outputs 0.
+/// An `inport` built on its own: outputs 0. Its `port` number is only checked here: the
+/// loader reads it from the file when it resolves the subsystem's ports.
 #[derive(Clone, Debug)]
-pub struct Inport {
-    pub port: Option<u64>,
-}
+pub(crate) struct Inport;
 
-/// An `outport` built on its own: no outputs.
+/// An `outport` built on its own: no outputs. Its `port` number is checked, as an `inport`'s.
 #[derive(Clone, Debug)]
-pub struct Outport {
-    pub port: Option<u64>,
-}
+pub(crate) struct Outport;
 
 fn build_inport(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(Inport { port: port(args)? }))
+    port(args)?;
+    Ok(Box::new(Inport))
 }
 
 fn build_outport(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(Outport { port: port(args)? }))
+    port(args)?;
+    Ok(Box::new(Outport))
 }
 
 impl Block for Inport {
