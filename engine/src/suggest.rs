@@ -13,7 +13,10 @@
 /// Up to three candidates close to `name`, best first (ties keep the candidates' order).
 ///
 /// A candidate identical to `name` is not a suggestion and is skipped; duplicates are removed.
-pub fn near_matches<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+pub(crate) fn near_matches<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Vec<String> {
     let target: Vec<char> = name.chars().flat_map(char::to_lowercase).collect();
     let mut scored: Vec<(usize, usize, &'a str)> = Vec::new();
     for (order, cand) in candidates.into_iter().enumerate() {

@@ -111,8 +111,11 @@ pub fn check_omegas(omegas: &[f64]) -> Result<()> {
 /// The response from one input to several outputs on a grid.
 #[derive(Clone, Debug)]
 pub struct FreqResponse {
+    /// The grid, in rad/s, ascending.
     pub omega: Vec<f64>,
+    /// The input point's name.
     pub input: String,
+    /// The outputs' names, the order of `values`.
     pub outputs: Vec<String>,
     /// `values[o][k]`: output `o` at `omega[k]`.
     pub values: Vec<Vec<Complex<f64>>>,
@@ -217,6 +220,7 @@ pub fn loop_transfer(lin: &Linearization, signal: &str) -> Result<LoopSystem> {
 /// An opened loop (see [`loop_transfer`]).
 #[derive(Clone, Debug)]
 pub struct LoopSystem {
+    /// The system from the test input at the opened signal to that signal, `-L(s)`.
     pub sys: LinearSystem,
 }
 
@@ -241,7 +245,9 @@ pub struct Crossing {
 /// A peak of `|S|` or `|T|`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Peak {
+    /// The peak's magnitude (absolute, not dB), refined by Brent's method between grid points.
     pub value: f64,
+    /// Where (rad/s).
     pub omega: f64,
     /// The maximum is at the first or last grid point (the true peak may lie outside).
     pub at_grid_end: bool,
@@ -401,7 +407,7 @@ fn peak(
 
 /// Brent's root finder (zeroin) on `[a, b]` with `f(a) = fa`, `f(b) = fb` of opposite signs (or
 /// one zero). Converges to `~1e-14` in the argument.
-pub fn brent_root(
+pub(crate) fn brent_root(
     mut f: impl FnMut(f64) -> f64,
     mut a: f64,
     mut b: f64,
@@ -479,7 +485,7 @@ pub fn brent_root(
 
 /// Brent's minimizer on `[a, b]` starting from `x` (with `f(x) = fx`): golden section with
 /// parabolic interpolation, to a relative 1e-10. Returns `(x, f(x))`.
-pub fn brent_min(
+pub(crate) fn brent_min(
     mut f: impl FnMut(f64) -> f64,
     mut a: f64,
     mut b: f64,

@@ -106,7 +106,7 @@ use crate::run::sim::{System, MAX_MODE_SWEEPS};
 use crate::suggest::did_you_mean;
 
 /// Highest Padé order [`StateSpace::pade`] accepts (beyond it the coefficients lose precision).
-pub const MAX_PADE_ORDER: usize = 12;
+pub(crate) const MAX_PADE_ORDER: usize = 12;
 
 /// Everything that can go wrong in linear analysis.
 #[derive(Debug, thiserror::Error)]
@@ -114,9 +114,11 @@ pub enum LinearError {
     /// A name given as an input point, output or loop-opening point is not a signal.
     #[error("{file}: {what} `{name}`: no such signal{suggestion}")]
     UnknownSignal {
+        /// The diagram's file.
         file: PathBuf,
         /// "input point", "output", "loop-opening point".
         what: &'static str,
+        /// The name as given.
         name: String,
         /// `" (did you mean 'x'?)"` or empty.
         suggestion: String,
@@ -124,25 +126,43 @@ pub enum LinearError {
     /// A block on the analysed path has no linear model.
     #[error("{at}: block `{block}` ({kind}) has no linear model, and it lies on a path from the input points to the outputs; choose points that avoid it")]
     NoLinearModel {
+        /// Where the block is written.
         at: Box<Location>,
+        /// The block's path.
         block: String,
+        /// Its YAML type name.
         kind: String,
     },
     /// A block's linear model has the wrong shape or non-finite entries at the operating point.
     #[error("{at}: block `{block}` ({kind}): linear model at the operating point: {message}")]
     BadModel {
+        /// Where the block is written.
         at: Box<Location>,
+        /// The block's path.
         block: String,
+        /// Its YAML type name.
         kind: String,
+        /// Which matrix is wrong and how (its shape against the block's ports and states, a
+        /// non-finite entry).
         message: String,
     },
     /// The interconnection cannot be solved at this `s` (a pole on the imaginary axis, an
     /// algebraic loop closed by the chosen points).
     #[error("the linearized diagram is singular at s = {s}: {message}")]
-    Singular { s: String, message: String },
+    Singular {
+        /// The complex frequency, as printed (`0+1i`).
+        s: String,
+        /// Why: a pole of the interconnection, or a response that is not finite.
+        message: String,
+    },
     /// A request that makes no sense (two loop openings at one signal, a bad frequency, ...).
     #[error("{what}: {message}")]
-    Invalid { what: String, message: String },
+    Invalid {
+        /// The request at fault (`--at`, `omega`, `omega range`, a loop-opening point).
+        what: String,
+        /// What is wrong and what would be valid.
+        message: String,
+    },
     /// A failure of the engine itself (loading, the run to the operating point). Boxed: it
     /// is large, and errors are cold.
     #[error(transparent)]
@@ -396,10 +416,13 @@ fn check_model(lm: LinearModel, nc: usize, mi: usize, po: usize, u: &[f64]) -> B
 /// A block's mode at the operating point, as reported by its linear model.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BlockMode {
+    /// The block's path.
     pub block: String,
     /// The YAML type name (`type` in the JSON documents).
     #[serde(rename = "type")]
     pub kind: String,
+    /// The mode's name as the block reports it in `LinearModel::mode` (`linear`, `upper`,
+    /// `on`, ...): the slope the linearisation used.
     pub mode: String,
 }
 
@@ -417,17 +440,22 @@ pub enum InputKind {
 /// A named input point.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct InputPoint {
+    /// The signal's name, as `record:` takes it (`blk`, `blk.port`, `sub/inner`).
     pub name: String,
+    /// Whether the test input is added to the signal or replaces it for its consumers.
     pub kind: InputKind,
 }
 
 impl InputPoint {
+    /// A test input added to signal `name` ([`InputKind::Additive`]).
     pub fn additive(name: &str) -> InputPoint {
         InputPoint {
             name: name.to_string(),
             kind: InputKind::Additive,
         }
     }
+
+    /// The loop opened at signal `name` ([`InputKind::Open`]).
     pub fn open(name: &str) -> InputPoint {
         InputPoint {
             name: name.to_string(),
@@ -440,8 +468,11 @@ impl InputPoint {
 /// [`LinearSystem`]s from it for any choice of input points and outputs.
 #[derive(Clone, Debug)]
 pub struct Linearization {
+    /// The diagram's name.
     pub name: String,
+    /// The diagram's file.
     pub file: PathBuf,
+    /// The operating point's time, in the diagram's time unit.
     pub t: f64,
     x: Vec<f64>,
     blocks: Vec<BlockKind>,
@@ -904,23 +935,30 @@ impl Linearization {
 /// A transport delay on the analysed path.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DelayTerm {
+    /// The path of the block that has the delay (a `transport_delay`, or a block with
+    /// internal delays).
     pub block: String,
+    /// The delay `D` of its exact `e^(-sD)`, in the diagram's time unit; `> 0`.
     pub delay: f64,
-    /// Signal indices of the delay's input and output.
+    /// Signal index of the delay's input.
     pub input: usize,
+    /// Signal index of the delay's output.
     pub output: usize,
     /// When the loop is opened at the delay's input signal: the external input it reads
     /// instead.
-    pub opened_input: Option<usize>,
+    pub(crate) opened_input: Option<usize>,
 }
 
 /// The linearized diagram from chosen input points to chosen outputs. See the module docs.
 #[derive(Clone, Debug)]
 pub struct LinearSystem {
+    /// The diagram's name.
     pub name: String,
     /// The operating point's time.
     pub t: f64,
+    /// The input points' names, in the order of the system's inputs.
     pub inputs: Vec<String>,
+    /// The outputs' signal names, in the order of the system's outputs.
     pub outputs: Vec<String>,
     /// The kept states (blocks on the analysed path), as `block` or `block[k]`.
     pub states: Vec<String>,
@@ -1100,23 +1138,34 @@ impl LinearSystem {
 /// A delay of the internal-delay form, by names.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DelaySpec {
+    /// The path of the block that has the delay.
     pub block: String,
+    /// The delay, in the diagram's time unit; `> 0`.
     pub delay: f64,
-    /// The signals the delay reads and drives.
+    /// The signal the delay reads (its entry of `v`).
     pub input: String,
+    /// The signal the delay drives (its entry of `z = e^(-sD) v`).
     pub output: String,
 }
 
 /// A state-space model with internal delays (module docs for the meaning of each part).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StateSpace {
+    /// The diagram's name.
     pub name: String,
+    /// The operating point's time.
     pub t: f64,
+    /// The states' names (`block` or `block[k]`), the order of `x`.
     pub states: Vec<String>,
+    /// The states' values at the operating point.
     pub state_values: Vec<f64>,
+    /// The input points' names, the order of `w`.
     pub inputs: Vec<String>,
+    /// The outputs' names, the order of `y`.
     pub outputs: Vec<String>,
+    /// The internal delays, the order of `z` and `v` (empty once closed by Padé).
     pub delays: Vec<DelaySpec>,
+    /// The modes of the nonlinear blocks the model was taken in.
     pub modes: Vec<BlockMode>,
     /// The Padé order the delays were closed with, if they were.
     pub pade: Option<usize>,
@@ -1332,7 +1381,7 @@ impl Serialize for Rows<'_> {
 /// The `[order/order]` Padé approximant of `e^(-sD)` as a state space `(A, B, C, D)` with one
 /// input and one output. Realized in the scaled variable `p = sD` (controllable canonical form
 /// in `p`, then `A/D`, `B/D`), so the coefficients do not overflow for small `D`.
-pub fn pade_realization(
+pub(crate) fn pade_realization(
     order: usize,
     delay: f64,
 ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64) {

@@ -26,64 +26,48 @@ const MAX_NESTING: usize = 32;
 /// it with `max_blocks`: eight files under 1 KB, each including the next ten times, reached
 /// 10^6 blocks and 4.4 GB in 90 s. About 3 KB of memory per block; the paper's diagrams have
 /// under a hundred.
-pub const DEFAULT_MAX_BLOCKS: usize = 100_000;
+pub(crate) const DEFAULT_MAX_BLOCKS: usize = 100_000;
 
 /// A signal: output `port` of leaf block `block` (indices into [`Diagram::blocks`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct SignalRef {
-    pub block: usize,
-    pub port: usize,
+pub(crate) struct SignalRef {
+    pub(crate) block: usize,
+    pub(crate) port: usize,
 }
 
 /// A built block with its resolved inputs.
-pub struct LeafBlock {
+pub(crate) struct LeafBlock {
     /// Scoped name, e.g. `ctrl/Ci`.
-    pub path: String,
+    pub(crate) path: String,
     /// The YAML type name.
-    pub kind: String,
-    pub block: Box<dyn Block>,
-    pub ports: Ports,
+    pub(crate) kind: String,
+    pub(crate) block: Box<dyn Block>,
+    pub(crate) ports: Ports,
     /// One signal per input port.
-    pub inputs: Vec<SignalRef>,
+    pub(crate) inputs: Vec<SignalRef>,
     /// Where the block is written.
-    pub at: Location,
+    pub(crate) at: Location,
 }
 
-/// A loaded, flattened diagram: every block built, every wire resolved.
+/// A loaded, flattened diagram: every block built, every wire resolved. What
+/// [`compile`](crate::compile::compile) takes; its parts are the engine's own.
 pub struct Diagram {
-    pub name: String,
-    pub file: PathBuf,
+    pub(crate) name: String,
+    pub(crate) file: PathBuf,
     /// The top-level parameters, evaluated (after `--set` overrides).
-    pub scope: Scope,
-    pub simulation: SimulationSpec,
-    pub blocks: Vec<LeafBlock>,
+    pub(crate) scope: Scope,
+    pub(crate) simulation: SimulationSpec,
+    pub(crate) blocks: Vec<LeafBlock>,
     /// Recorded signals: (name as written, signal).
-    pub record: Vec<(String, SignalRef)>,
-    pub plot: Option<PlotSpec>,
+    pub(crate) record: Vec<(String, SignalRef)>,
+    pub(crate) plot: Option<PlotSpec>,
     /// Where the top-level file's simulation section and record list are (for errors later).
-    pub source: SourceMap,
+    pub(crate) source: SourceMap,
     /// Every file read (canonical paths, the top level first, each once): what the CLI must
     /// never write a result over.
-    pub files: Vec<PathBuf>,
+    pub(crate) files: Vec<PathBuf>,
     /// Every name a signal answers to: `blk`, `blk.port`, `blk.0`, `sub`, `sub.out`, `sub/inner`.
-    pub signals: HashMap<String, SignalRef>,
-}
-
-impl Diagram {
-    /// Resolve a signal name as `record:` would (`blk`, `blk.port`, `sub/inner`).
-    pub fn signal(&self, name: &str) -> Option<SignalRef> {
-        self.signals.get(name.trim()).copied()
-    }
-
-    /// The display name of a signal: `blk` for port 0, `blk.port` otherwise.
-    pub fn signal_name(&self, signal: SignalRef) -> String {
-        let block = &self.blocks[signal.block];
-        if signal.port == 0 {
-            block.path.clone()
-        } else {
-            format!("{}.{}", block.path, block.ports.outputs[signal.port])
-        }
-    }
+    pub(crate) signals: HashMap<String, SignalRef>,
 }
 
 /// The `subsystem` type, which the loader handles itself; registered so `blocksim blocks`
@@ -113,13 +97,17 @@ pub fn register_structural(registry: &mut Registry) {
 }
 
 /// Load a diagram file, apply `--set` overrides to its params, build and wire every block.
-pub fn load(path: &Path, overrides: &[(String, String)], registry: &Registry) -> Result<Diagram> {
+pub(crate) fn load(
+    path: &Path,
+    overrides: &[(String, String)],
+    registry: &Registry,
+) -> Result<Diagram> {
     load_with(path, overrides, registry, &|_| {})
 }
 
 /// [`load`], with `edit` applied to every file's spec (the top level's and each subsystem's)
 /// right after it is read: how the CLI's `--rig` points every hardware block elsewhere.
-pub fn load_with(
+pub(crate) fn load_with(
     path: &Path,
     overrides: &[(String, String)],
     registry: &Registry,
@@ -130,7 +118,7 @@ pub fn load_with(
 
 /// [`load_with`] reading every file, the top one at `path` included, through `source`: the
 /// loader does no I/O of its own.
-pub fn load_from(
+pub(crate) fn load_from(
     source: &dyn DiagramSource,
     path: &Path,
     overrides: &[(String, String)],

@@ -10,9 +10,9 @@
 //! about time or solvers; its output, a [`Diagram`], is what [`crate::compile`] turns into a
 //! runnable model.
 
-pub mod diagram;
+mod diagram;
 pub mod expr;
-pub mod params;
+pub(crate) mod params;
 pub mod registry;
 pub mod series;
 pub mod source;

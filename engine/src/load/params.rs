@@ -32,7 +32,7 @@ use crate::suggest::did_you_mean;
 
 /// A problem with one parameter. The loader adds the file and line.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ParamError {
+pub(crate) struct ParamError {
     /// The parameter the problem is about (for an unknown override: the overridden name).
     pub param: String,
     /// What is wrong, in words.
@@ -144,7 +144,7 @@ fn definition<'a>(name: &str, value: &'a Value) -> Result<&'a Value, ParamError>
 
 /// The `range: [lo, hi]` of a parameter written in the long form (`None` for a plain value or
 /// a long form without one); an error unless it is two finite numbers with lo < hi.
-pub fn declared_range(name: &str, value: &Value) -> Result<Option<[f64; 2]>, ParamError> {
+pub(crate) fn declared_range(name: &str, value: &Value) -> Result<Option<[f64; 2]>, ParamError> {
     let Value::Map(fields) = value else {
         return Ok(None);
     };
@@ -176,7 +176,7 @@ pub fn declared_range(name: &str, value: &Value) -> Result<Option<[f64; 2]>, Par
 /// Evaluate a file's params with `overrides` replacing definitions and `outer` as the fallback
 /// scope (see the module doc for the rules). The result keeps file order, then unshadowed
 /// outer names.
-pub fn evaluate(
+pub(crate) fn evaluate(
     params: &IndexMap<String, Value>,
     overrides: &[(String, String)],
     outer: &Scope,

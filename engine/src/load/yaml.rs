@@ -279,7 +279,7 @@ impl SourceMap {
     }
 
     /// Line (1-based) of a top-level key such as `params` or `blocks`.
-    pub fn top_key(&self, key: &str) -> Option<usize> {
+    pub(crate) fn top_key(&self, key: &str) -> Option<usize> {
         self.top.get(key).copied()
     }
 

@@ -31,7 +31,7 @@ enum Active {
 }
 
 /// dopri5 and rodas4 behind one stepper, with the stiffness tests that switch between them.
-pub struct Auto {
+pub(crate) struct Auto {
     explicit: Dopri5,
     implicit: Rodas4,
     /// The method of the next step, and of the last trial step.
@@ -46,7 +46,7 @@ pub struct Auto {
 }
 
 impl Auto {
-    pub fn new(n: usize) -> Auto {
+    pub(crate) fn new(n: usize) -> Auto {
         Auto {
             explicit: Dopri5::new(n),
             implicit: Rodas4::new(n),

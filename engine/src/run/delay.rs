@@ -22,7 +22,7 @@ pub enum Side {
 }
 
 /// Points per segment.
-pub const SEGMENT_POINTS: usize = 5;
+pub(crate) const SEGMENT_POINTS: usize = 5;
 /// Where in the step they are taken.
 pub const SEGMENT_THETAS: [f64; SEGMENT_POINTS] = [0.0, 0.25, 0.5, 0.75, 1.0];
 
@@ -69,7 +69,7 @@ impl Segment {
 
 /// The difference between the quartic and the cubic through `θ = 0, 1/4, 3/4, 1`, at `θ = 1/2`:
 /// an estimate (on the safe side) of the interpolation error of a segment.
-pub fn interpolation_error(v: &[f64; SEGMENT_POINTS]) -> f64 {
+pub(crate) fn interpolation_error(v: &[f64; SEGMENT_POINTS]) -> f64 {
     // Cubic Lagrange weights at 1/2 for nodes 0, 1/4, 3/4, 1: -1/6, 2/3, 2/3, -1/6.
     let cubic = (-v[0] + 4.0 * v[1] + 4.0 * v[3] - v[4]) / 6.0;
     v[2] - cubic
@@ -110,7 +110,7 @@ impl DelayLine {
     }
 
     /// Drop what no query at `t >= now` can reach (`t - delay` only grows).
-    pub fn prune(&mut self, now: f64) {
+    pub(crate) fn prune(&mut self, now: f64) {
         let oldest_needed = now - self.delay;
         while self.segments.len() > 1 && self.segments[0].t1 < oldest_needed {
             self.segments.pop_front();
@@ -134,7 +134,7 @@ impl DelayLine {
 
     /// [`DelayLine::output`] at another lag, `0 <= lag <= delay` (a variable transport delay,
     /// whose history spans its largest delay): the input at `t - lag`.
-    pub fn output_at(&self, t: f64, lag: f64, side: Side) -> f64 {
+    pub(crate) fn output_at(&self, t: f64, lag: f64, side: Side) -> f64 {
         let tau = t - lag;
         let (Some(first), Some(last)) = (self.segments.front(), self.segments.back()) else {
             return self.initial;

@@ -163,11 +163,6 @@ impl JacobianWork {
         JacobianWork::build(model, forced)
     }
 
-    /// The scratch, its matrix stored as `storage` whatever the size rule says.
-    pub fn with_storage(model: &Model, storage: Storage) -> JacobianWork {
-        JacobianWork::build(model, Some(storage))
-    }
-
     fn build(model: &Model, storage: Option<Storage>) -> JacobianWork {
         let nb = model.blocks.len();
         let max_inputs = (0..nb)
@@ -289,7 +284,7 @@ impl JacobianWork {
     }
 
     /// How the matrix is stored.
-    pub fn linear_algebra(&self) -> LinearAlgebra {
+    pub(crate) fn linear_algebra(&self) -> LinearAlgebra {
         self.storage
     }
 

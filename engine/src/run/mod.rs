@@ -6,12 +6,12 @@
 //! transport-delay histories ([`delay`]) and where rows go ([`record`]). The options a run is
 //! held to are the compiled model's ([`crate::compile::options`]).
 
-pub mod auto;
+pub(crate) mod auto;
 pub mod delay;
 pub mod jacobian;
 mod rates;
 pub mod record;
-pub mod rosenbrock;
+pub(crate) mod rosenbrock;
 pub mod sim;
 pub mod solver;
-pub mod sparse_lu;
+pub(crate) mod sparse_lu;

@@ -81,7 +81,7 @@ const H34: f64 = 0.2476722511418386e2;
 const H35: f64 = -0.6594389125716872e1;
 
 /// RODAS, order 4(3), L-stable, with a third-order dense output.
-pub struct Rodas4 {
+pub(crate) struct Rodas4 {
     n: usize,
     /// The derivative at the step start, and at the end of the last trial step.
     f0: Vec<f64>,
@@ -109,12 +109,12 @@ pub struct Rodas4 {
     start_valid: bool,
     jac_valid: bool,
     /// How the Jacobians were obtained (for the tests and benchmarks).
-    pub jacobians: usize,
-    pub last_source: Option<JacobianSource>,
+    pub(crate) jacobians: usize,
+    pub(crate) last_source: Option<JacobianSource>,
 }
 
 impl Rodas4 {
-    pub fn new(n: usize) -> Rodas4 {
+    pub(crate) fn new(n: usize) -> Rodas4 {
         let v = || vec![0.0; n];
         Rodas4 {
             n,

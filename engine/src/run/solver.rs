@@ -88,7 +88,7 @@ pub enum JacobianRef<'a> {
 
 impl JacobianRef<'_> {
     /// `‖J‖∞`, the largest absolute row sum: an upper bound of the spectral radius.
-    pub fn norm_inf(&self, row_sums: &mut [f64]) -> f64 {
+    pub(crate) fn norm_inf(&self, row_sums: &mut [f64]) -> f64 {
         match *self {
             JacobianRef::Dense(m) => {
                 let n = row_sums.len();
@@ -350,7 +350,7 @@ impl Stepper for Dopri5 {
 }
 
 /// Forward Euler or classical RK4, with a cubic Hermite dense output (linear for Euler).
-pub struct FixedStep {
+pub(crate) struct FixedStep {
     kind: SolverKind,
     f0: Vec<f64>,
     f1: Vec<f64>,
@@ -366,7 +366,7 @@ pub struct FixedStep {
 }
 
 impl FixedStep {
-    pub fn new(kind: SolverKind, n: usize) -> FixedStep {
+    pub(crate) fn new(kind: SolverKind, n: usize) -> FixedStep {
         FixedStep {
             kind,
             f0: vec![0.0; n],

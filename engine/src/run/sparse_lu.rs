@@ -16,7 +16,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par};
 
 /// `E = I/(hγ) - J` in compressed columns, and its LU.
-pub struct SparseLu {
+pub(crate) struct SparseLu {
     n: usize,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
@@ -33,7 +33,7 @@ pub struct SparseLu {
 impl SparseLu {
     /// The symbolic analysis of `pattern`; None when faer cannot do it (out of memory) or the
     /// pattern lacks a diagonal entry.
-    pub fn new(pattern: &SparsityPattern) -> Option<SparseLu> {
+    pub(crate) fn new(pattern: &SparsityPattern) -> Option<SparseLu> {
         let n = pattern.n;
         let diagonal = (0..n)
             .map(|j| {
@@ -63,18 +63,18 @@ impl SparseLu {
     }
 
     /// The row of each entry, column by column (the pattern's).
-    pub fn row_idx(&self) -> &[usize] {
+    pub(crate) fn row_idx(&self) -> &[usize] {
         &self.row_idx
     }
 
     /// Is this the analysis of `pattern`?
-    pub fn is_for(&self, pattern: &SparsityPattern) -> bool {
+    pub(crate) fn is_for(&self, pattern: &SparsityPattern) -> bool {
         self.n == pattern.n && self.col_ptr == pattern.col_ptr && self.row_idx == pattern.row_idx
     }
 
     /// Build `E = diag · I - J` from `J`'s values (in the pattern's order) and factorize it;
     /// false when it is singular or a factor is not finite.
-    pub fn factorize(&mut self, jacobian: &[f64], diag: f64) -> bool {
+    pub(crate) fn factorize(&mut self, jacobian: &[f64], diag: f64) -> bool {
         for (e, j) in self.values.iter_mut().zip(jacobian) {
             *e = -j;
         }
@@ -104,7 +104,7 @@ impl SparseLu {
     /// Solve `E x = b` in place with the last factors. False when there are none or the
     /// solution is not finite (a zero pivot: faer's partial pivoting takes the largest
     /// entry of a column, zero included, and reports only a structurally empty one).
-    pub fn solve(&mut self, b: &mut [f64]) -> bool {
+    pub(crate) fn solve(&mut self, b: &mut [f64]) -> bool {
         if !self.factored {
             return false;
         }
