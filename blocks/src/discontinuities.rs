@@ -74,8 +74,8 @@ pub(crate) enum DeadZoneMode {
 /// `dead_zone`; `z = [u - start, u - end]`.
 #[derive(Clone, Debug)]
 pub(crate) struct DeadZone {
-    pub start: f64,
-    pub end: f64,
+    pub(crate) start: f64,
+    pub(crate) end: f64,
     mode: DeadZoneMode,
     /// `u` was exactly on an end at the last event: output the exact characteristic.
     tie: bool,
@@ -222,10 +222,10 @@ pub(crate) static RELAY: BlockType = BlockType {
 /// crossing the watched point again, whose sign is known by then, so nothing is missed.
 #[derive(Clone, Debug)]
 pub(crate) struct Relay {
-    pub on_point: f64,
-    pub off_point: f64,
-    pub on_value: f64,
-    pub off_value: f64,
+    pub(crate) on_point: f64,
+    pub(crate) off_point: f64,
+    pub(crate) on_value: f64,
+    pub(crate) off_value: f64,
     on: bool,
     /// The input was exactly on a switching point at the last event: apply the switching rule
     /// to the input itself until the next event.
@@ -340,7 +340,7 @@ pub(crate) static QUANTIZER: BlockType = BlockType {
 /// by an ulp).
 #[derive(Clone, Debug)]
 pub(crate) struct Quantizer {
-    pub interval: f64,
+    pub(crate) interval: f64,
     level: f64,
     /// `Some(j)`: `u` was exactly on the boundary `b(j)` at the last event.
     tie: Option<f64>,
@@ -474,8 +474,8 @@ pub(crate) static COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
 /// `coulomb_viscous_friction`; the mode is the sign of `u` (-1, 0, 1), `z = [u]`.
 #[derive(Clone, Debug)]
 pub(crate) struct CoulombViscousFriction {
-    pub offset: f64,
-    pub gain: f64,
+    pub(crate) offset: f64,
+    pub(crate) gain: f64,
     /// The mode is the sign block's: sign(u) chosen at events, exact while u sits on 0.
     sign: Sign,
 }

@@ -124,8 +124,8 @@ pub(crate) static ZERO_ORDER_HOLD: BlockType = BlockType {
 /// describing approximation `(1 - e^(-sT))/(sT)` (see the module docs).
 #[derive(Clone, Debug)]
 pub(crate) struct ZeroOrderHold {
-    pub sample_time: f64,
-    pub offset: f64,
+    pub(crate) sample_time: f64,
+    pub(crate) offset: f64,
     held: f64,
 }
 

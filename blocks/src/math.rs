@@ -48,7 +48,7 @@ pub(crate) static GAIN: BlockType = BlockType {
 /// `y = k u`.
 #[derive(Clone, Debug)]
 pub(crate) struct Gain {
-    pub gain: f64,
+    pub(crate) gain: f64,
 }
 
 fn build_gain(args: &mut BlockArgs) -> Result<Box<dyn Block>, BuildError> {

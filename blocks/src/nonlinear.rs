@@ -71,8 +71,8 @@ pub(crate) static SATURATION: BlockType = BlockType {
 /// Fixed-limit saturation; `z = [u - lower, u - upper]`.
 #[derive(Clone, Debug)]
 pub(crate) struct Saturation {
-    pub lower: f64,
-    pub upper: f64,
+    pub(crate) lower: f64,
+    pub(crate) upper: f64,
     mode: SatMode,
     /// `u` was exactly on a limit at the last event: output the exact clamp.
     tie: bool,

@@ -52,8 +52,8 @@ pub(crate) enum Criterion {
 /// `switch`; ports `in1, ctrl, in2`, `z = [ctrl - threshold]` (`[ctrl]` for `u2 != 0`).
 #[derive(Clone, Debug)]
 pub(crate) struct Switch {
-    pub criterion: Criterion,
-    pub threshold: f64,
+    pub(crate) criterion: Criterion,
+    pub(crate) threshold: f64,
     first: bool,
     /// `ctrl` was exactly on the threshold at the last event.
     tie: bool,

@@ -180,8 +180,7 @@ pub type Result<T, E = LinearError> = std::result::Result<T, E>;
 
 /// The point a diagram is linearized at: [`crate::run::sim::OperatingPoint`] (time, states,
 /// signals). The block modes are part of it but live in the blocks themselves (set by
-/// [`initial_operating_point`], or by the run of [`crate::run::sim::simulate_until`] that reached
-/// `t`).
+/// [`initial_operating_point`], or by the run to `t` of [`operating_point_at`]).
 pub use crate::run::sim::OperatingPoint;
 
 /// Tell every block that an analysis is under way ([`crate::block::Block::offline`]): no block

@@ -11,11 +11,17 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum Value {
+    /// `null`, `~` or an empty value.
     Null,
+    /// `true` or `false`.
     Bool(bool),
+    /// A number literal (integers included); an expression is [`Value::Text`].
     Number(f64),
+    /// A string: a name, a file, or an expression a block's field evaluates.
     Text(String),
+    /// A sequence (a vector, or a matrix as a list of rows).
     List(Vec<Value>),
+    /// A mapping, in the order written.
     Map(IndexMap<String, Value>),
 }
 
@@ -120,8 +126,10 @@ pub struct SimulationSpec {
 /// One block: its type, its inputs and its type-specific fields.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 pub struct BlockSpec {
+    /// The block type's registered name (`type:` in the file).
     #[serde(rename = "type")]
     pub kind: String,
+    /// What drives its inputs (`in:` in the file; none when absent).
     #[serde(rename = "in", default)]
     pub inputs: Inputs,
     /// Every other field; the block type says which are valid.

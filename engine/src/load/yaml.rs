@@ -17,8 +17,12 @@ use crate::load::spec::DiagramSpec;
 /// A YAML failure with the position serde_yaml gives (1-based).
 #[derive(Debug, Clone, PartialEq)]
 pub struct YamlError {
+    /// serde_yaml's message, control characters escaped and its middle cut past 240
+    /// characters (serde_yaml quotes an offending scalar whole).
     pub message: String,
+    /// 1-based line of the fault, when serde_yaml reports one.
     pub line: Option<usize>,
+    /// 1-based column on that line, when serde_yaml reports one.
     pub column: Option<usize>,
 }
 
@@ -26,7 +30,7 @@ pub struct YamlError {
 /// with the square of the nesting (200 KB of `[[[...]]]` took 38 s, 500 KB two minutes,
 /// before serde_yaml's own recursion limit of 128 said no); a diagram needs four or five
 /// levels (a matrix in a block in `blocks:`).
-pub const MAX_FLOW_DEPTH: usize = 64;
+pub(crate) const MAX_FLOW_DEPTH: usize = 64;
 
 /// Parse a diagram file's text.
 pub fn parse_diagram(text: &str) -> Result<DiagramSpec, YamlError> {
@@ -228,7 +232,7 @@ pub struct SourceMap {
 impl SourceMap {
     /// Index the text once, so that looking up a block is O(1) however large the file is
     /// (a linear scan per block made loading 10^4 blocks quadratic).
-    pub fn new(text: &str) -> SourceMap {
+    pub(crate) fn new(text: &str) -> SourceMap {
         let lines: Vec<String> = text.lines().map(str::to_string).collect();
         let mut top = HashMap::new();
         let mut children: HashMap<String, HashMap<String, usize>> = HashMap::new();
@@ -284,12 +288,12 @@ impl SourceMap {
     }
 
     /// Line of the entry `name` directly under the top-level `section`.
-    pub fn entry(&self, section: &str, name: &str) -> Option<usize> {
+    pub(crate) fn entry(&self, section: &str, name: &str) -> Option<usize> {
         self.children.get(section)?.get(name).copied()
     }
 
     /// Line of field `field` of the entry `name` under `section` (same line for a flow map).
-    pub fn field(&self, section: &str, name: &str, field: &str) -> Option<usize> {
+    pub(crate) fn field(&self, section: &str, name: &str, field: &str) -> Option<usize> {
         let entry = self.entry(section, name)?;
         if Some(entry) == self.top_key(section) {
             // The whole section is one flow map on this line: nothing finer to find.

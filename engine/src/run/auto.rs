@@ -142,8 +142,4 @@ impl Stepper for Auto {
             }
         }
     }
-
-    fn start_derivative(&self) -> &[f64] {
-        self.active().start_derivative()
-    }
 }

@@ -24,7 +24,7 @@ pub enum Side {
 /// Points per segment.
 pub(crate) const SEGMENT_POINTS: usize = 5;
 /// Where in the step they are taken.
-pub const SEGMENT_THETAS: [f64; SEGMENT_POINTS] = [0.0, 0.25, 0.5, 0.75, 1.0];
+pub(crate) const SEGMENT_THETAS: [f64; SEGMENT_POINTS] = [0.0, 0.25, 0.5, 0.75, 1.0];
 
 /// The run loop's tolerance for "the same time" at `t`: two breakpoints closer than this are
 /// landed on once, and a right-side read looks this far ahead for a jump.
@@ -35,7 +35,7 @@ pub fn time_eps(t: f64) -> f64 {
 /// How far (at time `t`) a left-side read looks back for a jump: a few dozen ulps, more than
 /// the rounding of `t_b + D1 + ... + D4 - D4 - ... - D1`, far less than any step the solver
 /// takes except the shortest steps after an event.
-pub fn snap_left(t: f64) -> f64 {
+pub(crate) fn snap_left(t: f64) -> f64 {
     64.0 * f64::EPSILON * t.abs().max(1.0)
 }
 
@@ -77,9 +77,11 @@ pub(crate) fn interpolation_error(v: &[f64; SEGMENT_POINTS]) -> f64 {
 
 /// The history of one transport delay's input.
 #[derive(Clone, Debug)]
-pub struct DelayLine {
-    pub delay: f64,
-    pub initial: f64,
+pub(crate) struct DelayLine {
+    /// The delay `D`, in the diagram's time unit, `>= 0`.
+    pub(crate) delay: f64,
+    /// The output before the input's history begins (`t - D` before the start).
+    pub(crate) initial: f64,
     segments: VecDeque<Segment>,
     /// The segment the last lookup found: lookups move slowly forward, so the next one is
     /// almost always this one or a neighbour, and the binary search is rarely needed.
@@ -87,7 +89,7 @@ pub struct DelayLine {
 }
 
 impl DelayLine {
-    pub fn new(delay: f64, initial: f64) -> DelayLine {
+    pub(crate) fn new(delay: f64, initial: f64) -> DelayLine {
         DelayLine {
             delay,
             initial,
@@ -96,14 +98,8 @@ impl DelayLine {
         }
     }
 
-    /// Forget everything (a new run).
-    pub fn clear(&mut self) {
-        self.segments.clear();
-        self.cursor.set(0);
-    }
-
     /// Append the input over the accepted step `[t0, t1]`.
-    pub fn push(&mut self, t0: f64, t1: f64, v: [f64; SEGMENT_POINTS]) {
+    pub(crate) fn push(&mut self, t0: f64, t1: f64, v: [f64; SEGMENT_POINTS]) {
         if t1 > t0 {
             self.segments.push_back(Segment { t0, t1, v });
         }
@@ -128,7 +124,7 @@ impl DelayLine {
     /// which the run loop treats two breakpoints as one; right-side reads happen only where
     /// the solver has landed), and a left-side read snaps down to a segment end within a few
     /// ulps ([`snap_left`], small, because left-side reads are also made inside steps).
-    pub fn output(&self, t: f64, side: Side) -> f64 {
+    pub(crate) fn output(&self, t: f64, side: Side) -> f64 {
         self.output_at(t, self.delay, side)
     }
 
@@ -178,12 +174,8 @@ impl DelayLine {
     }
 
     /// Number of stored segments (for memory checks).
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.segments.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.segments.is_empty()
     }
 }
 

@@ -65,7 +65,9 @@ pub use crate::run::solver::JacobianSource;
 /// How a Jacobian is stored (and so which LU the implicit method runs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Storage {
+    /// A dense `n x n` matrix, factored in place by partial-pivoting LU.
     Dense,
+    /// Compressed columns on the structural pattern, factored by faer's sparse LU.
     Sparse,
 }
 

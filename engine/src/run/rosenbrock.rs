@@ -375,10 +375,6 @@ impl Stepper for Rodas4 {
         std::mem::swap(&mut self.f0, &mut self.f1);
         self.jac_valid = false;
     }
-
-    fn start_derivative(&self) -> &[f64] {
-        &self.f0
-    }
 }
 
 /// LU factorization with partial pivoting of the row-major `n × n` matrix `a`, in place (L

@@ -65,7 +65,9 @@ const MAX_STALLED_EVENTS: usize = 1000;
 /// Counters of one run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RunStats {
+    /// Steps accepted by the error control (every step of a fixed-step solver).
     pub accepted_steps: usize,
+    /// Trial steps rejected by the error control and retried smaller.
     pub rejected_steps: usize,
     /// Located zero crossings.
     pub events: usize,
@@ -75,6 +77,7 @@ pub struct RunStats {
     pub rhs_evaluations: usize,
     /// Output-only evaluations (dense history points, event location, recording).
     pub output_evaluations: usize,
+    /// Rows given to the recorder.
     pub rows: usize,
     /// Largest number of segments any delay history held at once.
     pub max_history_segments: usize,
@@ -202,6 +205,7 @@ pub fn simulate_with(
 /// The state of a run where it stopped: what linear analysis linearizes about.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OperatingPoint {
+    /// The time reached, in the diagram's time unit.
     pub t: f64,
     /// The continuous states.
     pub x: Vec<f64>,
@@ -212,7 +216,7 @@ pub struct OperatingPoint {
 /// Run to `t_end` (instead of the model's stop time) and return where the run ended. The
 /// blocks keep the modes they are in at `t_end`, so a linearization that follows sees the
 /// slopes of those modes.
-pub fn simulate_until(model: &mut Model, t_end: f64) -> Result<OperatingPoint> {
+pub(crate) fn simulate_until(model: &mut Model, t_end: f64) -> Result<OperatingPoint> {
     let until = OptionOverrides {
         stop: Some(t_end),
         ..Default::default()
@@ -292,11 +296,13 @@ struct Slot {
 
 /// The model with its signal buffers and delay histories: what a stepper evaluates.
 pub struct System<'m> {
+    /// The compiled model evaluated: its blocks' modes and states are changed through it.
     pub model: &'m mut Model,
-    pub signals: Vec<f64>,
+    /// Every block's outputs at the last evaluation, at `model.output_offset`.
+    pub(crate) signals: Vec<f64>,
     /// One block's inputs (and its input rates after them, [`crate::run::rates`]).
     pub(crate) inbuf: Vec<f64>,
-    pub lines: Vec<DelayLine>,
+    pub(crate) lines: Vec<DelayLine>,
     slots: Vec<Slot>,
     rhs_evaluations: usize,
     output_evaluations: usize,
@@ -309,6 +315,8 @@ pub struct System<'m> {
 }
 
 impl<'m> System<'m> {
+    /// The evaluator of `model`, its buffers sized (signals, inputs, one delay history per
+    /// transport delay, starting empty): nothing allocates after this.
     pub fn new(model: &'m mut Model) -> System<'m> {
         let max_inputs = (0..model.blocks.len())
             .map(|b| model.input_offset[b + 1] - model.input_offset[b])

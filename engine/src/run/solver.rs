@@ -45,8 +45,11 @@ pub trait Problem {
 /// implicit method factors `I/(hγ) - J`).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct SparsityPattern {
+    /// The number of states: the matrix is `n × n`.
     pub n: usize,
+    /// `n + 1` offsets into `row_idx`, `col_ptr[0] = 0`, non-decreasing.
     pub col_ptr: Vec<usize>,
+    /// The rows of the structural entries, column after column, ascending within each.
     pub row_idx: Vec<usize>,
 }
 
@@ -65,7 +68,7 @@ impl SparsityPattern {
     }
 
     /// The fraction of the `n²` entries that may be non-zero.
-    pub fn density(&self) -> f64 {
+    pub(crate) fn density(&self) -> f64 {
         if self.n == 0 {
             1.0
         } else {
@@ -81,7 +84,9 @@ pub enum JacobianRef<'a> {
     Dense(&'a [f64]),
     /// The values of `pattern`'s entries, in its order.
     Sparse {
+        /// Where the entries are.
         pattern: &'a SparsityPattern,
+        /// One value per entry of `pattern` (`pattern.nnz()` of them).
         values: &'a [f64],
     },
 }
@@ -112,10 +117,18 @@ impl JacobianRef<'_> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LinearAlgebra {
     /// A row-major `n × n` matrix and an in-place LU with partial pivoting.
-    Dense { n: usize },
+    Dense {
+        /// The number of states.
+        n: usize,
+    },
     /// Compressed columns with `nnz` structural entries (the diagonal included) and a sparse LU
     /// (faer's) whose symbolic analysis is done once per run.
-    Sparse { n: usize, nnz: usize },
+    Sparse {
+        /// The number of states.
+        n: usize,
+        /// The structural non-zeros.
+        nnz: usize,
+    },
 }
 
 impl std::fmt::Display for LinearAlgebra {
@@ -135,11 +148,11 @@ pub const DENSE_BELOW_STATES: usize = 32;
 /// Above this fraction of structural non-zeros the Jacobian is dense whatever its size: the
 /// sparse LU's fill and indexing then cost more than the dense one's flops. A conventional
 /// bound (a fifth of the entries), not measured here.
-pub const DENSE_ABOVE_DENSITY: f64 = 0.2;
+pub(crate) const DENSE_ABOVE_DENSITY: f64 = 0.2;
 
 /// The rule "sparse or dense by size": dense below [`DENSE_BELOW_STATES`] states or above
 /// [`DENSE_ABOVE_DENSITY`] of the entries structurally non-zero, sparse otherwise.
-pub fn choose_linear_algebra(pattern: &SparsityPattern) -> LinearAlgebra {
+pub(crate) fn choose_linear_algebra(pattern: &SparsityPattern) -> LinearAlgebra {
     let n = pattern.n;
     if n < DENSE_BELOW_STATES || pattern.density() > DENSE_ABOVE_DENSITY {
         LinearAlgebra::Dense { n }
@@ -158,14 +171,17 @@ pub enum JacobianSource {
     LinearModels,
     /// Chained as above, with `blocks` blocks (those without a usable linear model)
     /// differenced on their own at the point: only their entries are forward differences.
-    PerBlockDifferences { blocks: usize },
+    PerBlockDifferences {
+        /// How many blocks were differenced.
+        blocks: usize,
+    },
     /// Forward differences of the whole right-hand side (a block on a path into a derivative
     /// could be neither modelled nor differenced on its own, see `jacobian.rs`).
     FiniteDifferences,
 }
 
 /// One integration method.
-pub trait Stepper {
+pub(crate) trait Stepper {
     /// Is the step size adapted to an error estimate?
     fn adaptive(&self) -> bool;
     /// The classical order (for the step-size controller).
@@ -182,8 +198,6 @@ pub trait Stepper {
     fn dense(&self, theta: f64, x: &mut [f64]);
     /// The last trial step is accepted: its end derivative starts the next step.
     fn accept(&mut self);
-    /// The derivative at the start of the current step (valid after `step`).
-    fn start_derivative(&self) -> &[f64];
 }
 
 // Dormand–Prince 5(4) coefficients (Hairer, Nørsett & Wanner, Solving ODEs I, Table 5.2).
@@ -225,7 +239,7 @@ const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
 /// Dormand–Prince 5(4) with FSAL and a fourth-order continuous extension.
-pub struct Dopri5 {
+pub(crate) struct Dopri5 {
     k: [Vec<f64>; 7],
     tmp: Vec<f64>,
     err: Vec<f64>,
@@ -235,7 +249,7 @@ pub struct Dopri5 {
 }
 
 impl Dopri5 {
-    pub fn new(n: usize) -> Dopri5 {
+    pub(crate) fn new(n: usize) -> Dopri5 {
         Dopri5 {
             k: std::array::from_fn(|_| vec![0.0; n]),
             tmp: vec![0.0; n],
@@ -342,10 +356,6 @@ impl Stepper for Dopri5 {
     fn accept(&mut self) {
         let [k1, .., k7] = &mut self.k;
         std::mem::swap(k1, k7);
-    }
-
-    fn start_derivative(&self) -> &[f64] {
-        &self.k[0]
     }
 }
 
@@ -468,9 +478,5 @@ impl Stepper for FixedStep {
 
     fn accept(&mut self) {
         std::mem::swap(&mut self.f0, &mut self.f1);
-    }
-
-    fn start_derivative(&self) -> &[f64] {
-        &self.f0
     }
 }
