@@ -25,7 +25,7 @@ pub(crate) fn register(registry: &mut Registry) {
 
 /// Relative size below which a difference between the input at a landing and the output just
 /// before it is rounding (the solver's and the location's), not a jump.
-pub(crate) const JUMP_TOLERANCE: f64 = 1e-9;
+pub const JUMP_TOLERANCE: f64 = 1e-9;
 
 fn jump_tolerance(a: f64, b: f64) -> f64 {
     JUMP_TOLERANCE * 1f64.max(a.abs()).max(b.abs())

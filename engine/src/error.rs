@@ -184,7 +184,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// The most characters of a user's text one message quotes: a message must never print a
 /// whole file (serde_yaml quoted `/etc/passwd` whole when given it as a diagram).
-pub(crate) const QUOTE_LIMIT: usize = 60;
+pub const QUOTE_LIMIT: usize = 60;
 
 /// `text` as a message may quote it: control characters (ANSI escapes, newlines, NUL) written
 /// as Rust escapes (`\u{1b}`, `\n`), and cut to [`QUOTE_LIMIT`] characters with a note of how
@@ -198,9 +198,9 @@ pub(crate) fn quote(text: &str) -> String {
     out
 }
 
-/// The part of `text` around the 1-based `column`, as [`quote`] would show it: what a message
+/// The part of `text` around the 1-based `column`, as `quote` would show it: what a message
 /// about a fault at that column of a long expression quotes.
-pub(crate) fn quote_around(text: &str, column: usize) -> String {
+pub fn quote_around(text: &str, column: usize) -> String {
     let total = text.chars().count();
     if total <= QUOTE_LIMIT {
         return escape_controls(text);

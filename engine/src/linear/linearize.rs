@@ -12,11 +12,11 @@
 //! # What it computes
 //!
 //! 1. [`initial_operating_point`], or [`operating_point_at`] a time `T` (the run of
-//!    [`crate::run::sim::simulate_until`] to `T`): the states, the signals, and every block's mode,
+//!    the engine's `run::sim::simulate_until` to `T`): the states, the signals, and every block's mode,
 //!    as the simulation has them. Both first put every block [`offline`]: a hardware block
 //!    then runs its model of the hardware instead of opening its port, so an analysis never
 //!    touches a rig.
-//! 2. [`Linearization::new`]: every block's [`LinearModel`](crate::block::LinearModel) at that
+//! 2. [`Linearization::new`]: every block's [`LinearModel`] at that
 //!    point (a nonlinear block gives the slope of its current mode, reported in
 //!    [`LinearSystem::modes`]); a positive transport delay stays a delay. A block's model may
 //!    have states of its own beyond the block's continuous states and internal delays of its
@@ -192,7 +192,7 @@ pub fn offline(model: &mut Model) {
     }
 }
 
-/// Run the model to `t` ([`crate::run::sim::simulate_until`]) and return the operating point there;
+/// Run the model to `t` (the run loop's `simulate_until`) and return the operating point there;
 /// the blocks are left in their modes at `t`. `t` equal to the start time gives
 /// [`initial_operating_point`].
 pub fn operating_point_at(model: &mut Model, t: f64) -> Result<OperatingPoint> {

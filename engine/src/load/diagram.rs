@@ -97,17 +97,13 @@ pub fn register_structural(registry: &mut Registry) {
 }
 
 /// Load a diagram file, apply `--set` overrides to its params, build and wire every block.
-pub(crate) fn load(
-    path: &Path,
-    overrides: &[(String, String)],
-    registry: &Registry,
-) -> Result<Diagram> {
+pub fn load(path: &Path, overrides: &[(String, String)], registry: &Registry) -> Result<Diagram> {
     load_with(path, overrides, registry, &|_| {})
 }
 
 /// [`load`], with `edit` applied to every file's spec (the top level's and each subsystem's)
 /// right after it is read: how the CLI's `--rig` points every hardware block elsewhere.
-pub(crate) fn load_with(
+pub fn load_with(
     path: &Path,
     overrides: &[(String, String)],
     registry: &Registry,
@@ -118,7 +114,7 @@ pub(crate) fn load_with(
 
 /// [`load_with`] reading every file, the top one at `path` included, through `source`: the
 /// loader does no I/O of its own.
-pub(crate) fn load_from(
+pub fn load_from(
     source: &dyn DiagramSource,
     path: &Path,
     overrides: &[(String, String)],

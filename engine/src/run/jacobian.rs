@@ -1,7 +1,7 @@
 //! The Jacobian `∂f/∂x` of the flat model at the current point, for the implicit solver.
 //!
 //! Every block already reports its linear model for the frequency analysis
-//! ([`Block::linear_model`](crate::block::Block::linear_model)); at the current `(t, x)` and
+//! ([`Block::linear_model`]); at the current `(t, x)` and
 //! in the current (frozen) modes those models are exactly the partial derivatives the
 //! solver needs. They are chained through the wiring one state at a time: column `j` of the
 //! Jacobian is the response of every signal, in execution order, to a unit change of state

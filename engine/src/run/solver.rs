@@ -148,11 +148,11 @@ pub const DENSE_BELOW_STATES: usize = 32;
 /// Above this fraction of structural non-zeros the Jacobian is dense whatever its size: the
 /// sparse LU's fill and indexing then cost more than the dense one's flops. A conventional
 /// bound (a fifth of the entries), not measured here.
-pub(crate) const DENSE_ABOVE_DENSITY: f64 = 0.2;
+pub const DENSE_ABOVE_DENSITY: f64 = 0.2;
 
 /// The rule "sparse or dense by size": dense below [`DENSE_BELOW_STATES`] states or above
 /// [`DENSE_ABOVE_DENSITY`] of the entries structurally non-zero, sparse otherwise.
-pub(crate) fn choose_linear_algebra(pattern: &SparsityPattern) -> LinearAlgebra {
+pub fn choose_linear_algebra(pattern: &SparsityPattern) -> LinearAlgebra {
     let n = pattern.n;
     if n < DENSE_BELOW_STATES || pattern.density() > DENSE_ABOVE_DENSITY {
         LinearAlgebra::Dense { n }
