@@ -1,7 +1,7 @@
 //! The Jacobian `∂f/∂x` of the flat model at the current point, for the implicit solver.
 //!
 //! Every block already reports its linear model for the frequency analysis
-//! ([`Block::linear_model`](crate::block::Block::linear_model)); at the current `(t, x)` and
+//! ([`Block::linear_model`]); at the current `(t, x)` and
 //! in the current (frozen) modes those models are exactly the partial derivatives the
 //! solver needs. They are chained through the wiring one state at a time: column `j` of the
 //! Jacobian is the response of every signal, in execution order, to a unit change of state
@@ -67,7 +67,9 @@ pub use crate::run::solver::JacobianSource;
 /// How a Jacobian is stored (and so which LU the implicit method runs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Storage {
+    /// A dense `n x n` matrix, factored in place by partial-pivoting LU.
     Dense,
+    /// Compressed columns on the structural pattern, factored by faer's sparse LU.
     Sparse,
 }
 
@@ -166,11 +168,6 @@ impl JacobianWork {
     pub fn new(model: &Model) -> JacobianWork {
         let forced = FORCED_STORAGE.with(Cell::get);
         JacobianWork::build(model, forced)
-    }
-
-    /// The scratch, its matrix stored as `storage` whatever the size rule says.
-    pub fn with_storage(model: &Model, storage: Storage) -> JacobianWork {
-        JacobianWork::build(model, Some(storage))
     }
 
     fn build(model: &Model, storage: Option<Storage>) -> JacobianWork {
@@ -295,7 +292,7 @@ impl JacobianWork {
     }
 
     /// How the matrix is stored.
-    pub fn linear_algebra(&self) -> LinearAlgebra {
+    pub(crate) fn linear_algebra(&self) -> LinearAlgebra {
         self.storage
     }
 
