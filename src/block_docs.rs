@@ -4,11 +4,11 @@
 
 use std::fmt::Write as _;
 
-use blocksim_engine::load::expr::Function;
+use blocksim_engine::load::expr::FunctionEntry;
 use blocksim_engine::registry::BlockType;
 
 /// The page for these types and functions, in the order given.
-pub fn markdown(types: &[&BlockType], functions: &[&Function]) -> String {
+pub fn markdown(types: &[&BlockType], functions: &[&FunctionEntry]) -> String {
     let mut page = String::new();
     page.push_str("# Block reference\n\n");
     page.push_str(
@@ -59,14 +59,25 @@ pub fn markdown(types: &[&BlockType], functions: &[&Function]) -> String {
     if !functions.is_empty() {
         page.push_str(
             "\n## Functions of expressions\n\nWhat an expression (a parameter, a numeric field, a \
-             transfer function's coefficients, an `fcn` of parameters) may call: the built-in \
-             math functions, then the ones the host registered (here the paper's tuning rules, \
-             from the `blocksim-paper` crate). Besides these, `Niy(n, To, Td)` is a polynomial \
-             in `s`, allowed only in a transfer function; `pi` and `e` are constants.\n\n\
-             | function | meaning |\n|---|---|\n",
+             transfer function, an `fcn`) may call: the built-in math functions, then the ones \
+             the host registered (here the paper's tuning rules and `Niy`, from the \
+             `blocksim-paper` crate). A function whose value is a polynomial in `s` is allowed \
+             only in a transfer function; `pi` and `e` are constants.\n\n\
+             | function | value | meaning |\n|---|---|---|\n",
         );
         for f in functions {
-            let _ = writeln!(page, "| `{}({})` | {} |", f.name, f.args, cell(f.doc));
+            let value = if f.is_polynomial() {
+                "polynomial in `s`"
+            } else {
+                "number"
+            };
+            let _ = writeln!(
+                page,
+                "| `{}({})` | {value} | {} |",
+                f.name(),
+                f.args(),
+                cell(f.doc())
+            );
         }
     }
     page

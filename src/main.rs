@@ -638,9 +638,9 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
     let (types, functions): (Vec<_>, Vec<_>) = match name {
         None => (
             registry.types().collect(),
-            registry.functions().iter().collect(),
+            registry.functions().entries().collect(),
         ),
-        Some(n) => match (registry.get(n), registry.functions().get(n)) {
+        Some(n) => match (registry.get(n), registry.functions().entry(n)) {
             (Some(t), _) => (vec![t], Vec::new()),
             (None, Some(f)) => (Vec::new(), vec![f]),
             (None, None) => {
@@ -648,9 +648,7 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
                     "unknown block type `{n}`{}",
                     blocksim_engine::suggest::did_you_mean(
                         n,
-                        registry
-                            .names()
-                            .chain(registry.functions().iter().map(|f| f.name))
+                        registry.names().chain(registry.functions().names())
                     )
                 ))
             }
@@ -683,7 +681,12 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
     if !functions.is_empty() {
         let _ = writeln!(text, "functions of expressions:");
         for f in functions {
-            let _ = writeln!(text, "  {}({}): {}", f.name, f.args, f.doc);
+            let kind = if f.is_polynomial() {
+                "(a polynomial in s, only in a transfer function) "
+            } else {
+                ""
+            };
+            let _ = writeln!(text, "  {}({}): {kind}{}", f.name(), f.args(), f.doc());
         }
     }
     let _ = fs::metadata(".");

@@ -163,3 +163,38 @@ fn the_cli_searches_lib_path_then_blocksim_path() {
     assert!(ok, "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 14: `Niy(n, To, Td)` (N_iy of the paper's eq. (64)) is a polynomial-valued function
+/// the paper crate registers, not the engine's. With `blocksim::registry()` the Fig. 10
+/// reference model `F_i = Km s N_iy/(1 + To s)^(n-1)` compiles; for n = 2,
+/// N_iy = To^2 + 2 To Td + Td^2/2 (64), so F_i = (Km N_iy/To) s/(s + 1/To) and its unit step
+/// response is (Km N_iy/To) e^(-t/To). A registry without the paper crate gives the standard
+/// located "unknown function" error (no near match among the math functions).
+#[test]
+fn niy_comes_from_the_registry_the_host_fills() {
+    let yaml = "params: {n: 2, To: 0.25, Td: 0.3, Km: 0.01}\n\
+        simulation: {stop: 1, rtol: 1e-10, atol: 1e-14}\n\
+        blocks:\n  \
+        w: {type: step, time: 0}\n  \
+        fi: {type: transfer_fcn, tf: \"Km*s*Niy(n, To, Td)/(1 + To*s)^(n-1)\", in: [w]}\n\
+        record: [fi]\n";
+    let mut sim = Simulation::from_str(yaml, &blocksim::registry()).unwrap();
+    sim.run().unwrap();
+    let (to, td, km) = (0.25f64, 0.3f64, 0.01f64);
+    let niy2 = to * to + 2.0 * to * td + td * td / 2.0;
+    let exact = km * niy2 / to * (-1.0 / to).exp();
+    let got = sim.value("fi").unwrap();
+    // rtol 1e-10 over 4 time constants: 1e-8 relative is the solver's error, not a model's.
+    assert!((got - exact).abs() <= 1e-8 * exact, "{got} vs {exact}");
+
+    let mut without = blocksim_engine::Registry::new();
+    blocksim_blocks::register_standard(&mut without);
+    let e = Simulation::from_str(yaml, &without)
+        .err()
+        .expect("Niy is not registered");
+    assert_eq!(
+        e.to_string(),
+        "diagram.yaml:5: block `fi`, parameter `tf`: unknown function 'Niy' in \
+         \"Km*s*Niy(n, To, Td)/(1 + To*s)^(n-1)\" at column 6"
+    );
+}

@@ -13,7 +13,7 @@
 
 use blocksim_engine::linear::freq::Complex;
 use blocksim_engine::linear::{InputPoint, Linearization};
-use blocksim_engine::load::series::niy_coefficients;
+use blocksim_paper::niy::niy_coefficients;
 use proptest::prelude::*;
 
 mod common;

@@ -37,7 +37,7 @@ pub mod suggest;
 pub use block::{Block, Ports, SampleTime};
 pub use compile::Model;
 pub use error::{Error, Result};
-pub use load::expr::{Arity, Function, Functions};
+pub use load::expr::{Arity, Function, FunctionEntry, Functions, PolynomialFunction};
 pub use load::source::{DiagramSource, FileSystem, MemorySource};
 pub use registry::{BlockType, Registry};
 pub use run::record::{MemoryRecorder, Recorder};

@@ -5,8 +5,9 @@
 //! input to milliseconds the run is bounded further through its options: stop <= start + 1,
 //! min_step >= 1e-6 (adaptive), step and max_step >= 1e-5 (fixed-step), output_step >= 1e-4,
 //! max_steps <= 10^5.
-//! The registry is the standard library plus `subsystem`; the hardware blocks are left out so
-//! that no input can open a serial port, a TCP connection or a log file.
+//! The registry is the standard library plus `subsystem` and the paper's functions (the tuning
+//! rules and the polynomial `Niy`, which the dictionary names); the hardware blocks are left
+//! out so that no input can open a serial port, a TCP connection or a log file.
 //!
 //! Run: `cd fuzz && cargo +nightly fuzz run load_compile_run -- -max_total_time=600`
 
@@ -28,6 +29,7 @@ fn registry() -> &'static Registry {
         let mut registry = Registry::new();
         blocksim_blocks::register_standard(&mut registry);
         blocksim_engine::load::register_structural(&mut registry);
+        blocksim_paper::register(&mut registry);
         registry
     })
 }

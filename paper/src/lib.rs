@@ -48,6 +48,8 @@ use std::sync::OnceLock;
 
 use blocksim_engine::{Arity, Function, Registry};
 
+pub mod niy;
+
 /// Errors of the tuning functions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TuningError {
@@ -422,11 +424,14 @@ pub static FUNCTIONS: &[Function] = &[
     },
 ];
 
-/// Register the tuning rules ([`FUNCTIONS`]) as functions of diagram expressions.
+/// Register the tuning rules ([`FUNCTIONS`]) as functions of diagram expressions, and
+/// [`niy::NIY`] (`Niy(n, To, Td)`, the polynomial N_iy of eq. (64)) as a polynomial-valued
+/// function of transfer functions.
 pub fn register(registry: &mut Registry) {
     for function in FUNCTIONS {
         registry.register_function(*function);
     }
+    registry.register_polynomial(niy::NIY);
 }
 
 #[cfg(test)]

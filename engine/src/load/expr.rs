@@ -21,8 +21,10 @@
 //! silently redefined `e` would change every expression that uses it.
 //!
 //! Functions come from a [`Functions`] table: the math functions of [`BUILTINS`] and the ones
-//! the host registers ([`crate::Registry::register_function`]; the `blocksim` crate registers
-//! the paper's tuning rules). The parser checks a call's name and argument count against the
+//! the host registers, scalar ([`crate::Registry::register_function`]; the `blocksim` crate
+//! registers the paper's tuning rules) or polynomial-valued
+//! ([`crate::Registry::register_polynomial`], for transfer functions only; the paper's
+//! `Niy`). The parser checks a call's name and argument count against the
 //! table it is given; a scope carries the table its expressions were parsed with. Evaluation
 //! may give NaN or infinity (`ln(-1)`, `1/0`): callers decide whether that is acceptable.
 
@@ -255,18 +257,96 @@ pub static BUILTINS: &[Function] = &[
     },
 ];
 
-/// The functions expressions may call: [`BUILTINS`], then the registered ones in registration
-/// order. Shared behind an `Arc`: every scope of a load holds the same table.
+/// A function whose value is a polynomial in `s`, callable only inside a transfer function
+/// (a block's `tf:` field, [`crate::load::tf`]); a host registers it with
+/// [`crate::Registry::register_polynomial`] (the paper's `Niy(n, To, Td)` is registered so by
+/// the `blocksim` crate). Its arguments are constants (no `s`), like a scalar function's.
+#[derive(Clone, Copy, Debug)]
+pub struct PolynomialFunction {
+    /// The name used in expressions.
+    pub name: &'static str,
+    /// Accepted argument counts, checked when an expression is parsed (and again before `f`
+    /// is called).
+    pub arity: Arity,
+    /// The arguments, as documentation (`"n, To, Td"`).
+    pub args: &'static str,
+    /// One line: what the polynomial is.
+    pub doc: &'static str,
+    /// The function; receives an accepted number of arguments and returns the polynomial's
+    /// coefficients in **ascending** powers of `s`: `[c0, c1, c2]` is `c0 + c1 s + c2 s^2`
+    /// (the order of [`crate::load::tf::Poly`], not MATLAB's). An empty list is the zero
+    /// polynomial; exact-zero top coefficients are dropped; a non-finite coefficient makes
+    /// the transfer function an error naming it. `Err` is a message about the values, as for
+    /// [`Function::f`].
+    pub f: fn(&[f64]) -> Result<Vec<f64>, String>,
+}
+
+/// One function of a [`Functions`] table: scalar-valued or polynomial-valued.
+#[derive(Clone, Copy, Debug)]
+pub enum FunctionEntry {
+    /// A function whose value is a number ([`Function`]).
+    Scalar(Function),
+    /// A function whose value is a polynomial in `s` ([`PolynomialFunction`]).
+    Polynomial(PolynomialFunction),
+}
+
+impl FunctionEntry {
+    /// The name used in expressions.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FunctionEntry::Scalar(f) => f.name,
+            FunctionEntry::Polynomial(p) => p.name,
+        }
+    }
+
+    /// The arguments, as documentation.
+    pub fn args(&self) -> &'static str {
+        match self {
+            FunctionEntry::Scalar(f) => f.args,
+            FunctionEntry::Polynomial(p) => p.args,
+        }
+    }
+
+    /// One line: what the value is.
+    pub fn doc(&self) -> &'static str {
+        match self {
+            FunctionEntry::Scalar(f) => f.doc,
+            FunctionEntry::Polynomial(p) => p.doc,
+        }
+    }
+
+    /// Accepted argument counts.
+    pub fn arity(&self) -> Arity {
+        match self {
+            FunctionEntry::Scalar(f) => f.arity,
+            FunctionEntry::Polynomial(p) => p.arity,
+        }
+    }
+
+    /// Whether the value is a polynomial in `s` (only allowed in a transfer function).
+    pub fn is_polynomial(&self) -> bool {
+        matches!(self, FunctionEntry::Polynomial(_))
+    }
+}
+
+/// The functions expressions may call: [`BUILTINS`], then the registered ones (scalar and
+/// polynomial-valued, one namespace) in registration order. Shared behind an `Arc`: every
+/// scope of a load holds the same table.
 #[derive(Clone)]
 pub struct Functions {
-    table: Arc<IndexMap<&'static str, Function>>,
+    table: Arc<IndexMap<&'static str, FunctionEntry>>,
 }
 
 impl Default for Functions {
     /// The built-in math functions only.
     fn default() -> Functions {
         Functions {
-            table: Arc::new(BUILTINS.iter().map(|f| (f.name, *f)).collect()),
+            table: Arc::new(
+                BUILTINS
+                    .iter()
+                    .map(|f| (f.name, FunctionEntry::Scalar(*f)))
+                    .collect(),
+            ),
         }
     }
 }
@@ -286,56 +366,84 @@ impl PartialEq for Functions {
 }
 
 impl Functions {
-    /// Add `function`, replacing a registered one of the same name.
+    /// Add a scalar `function`, replacing a registered one (scalar or polynomial) of the same
+    /// name.
     ///
     /// # Panics
-    /// When the name is not an identifier, or is reserved: a built-in function, a polynomial
-    /// function ([`POLY_FUNCTIONS`]), a constant, or `s`. That is a mistake in the host's code,
-    /// not in a diagram, and a diagram calling the function would otherwise mean something else
-    /// than the host intended.
+    /// When the name is not an identifier, or is reserved: a built-in function, a constant,
+    /// or `s`. That is a mistake in the host's code, not in a diagram, and a diagram calling
+    /// the function would otherwise mean something else than the host intended.
     pub(crate) fn register(&mut self, function: Function) {
-        let name = function.name;
+        self.insert(FunctionEntry::Scalar(function));
+    }
+
+    /// Add a polynomial-valued `function`, replacing a registered one (scalar or polynomial)
+    /// of the same name.
+    ///
+    /// # Panics
+    /// As [`Functions::register`].
+    pub(crate) fn register_polynomial(&mut self, function: PolynomialFunction) {
+        self.insert(FunctionEntry::Polynomial(function));
+    }
+
+    fn insert(&mut self, entry: FunctionEntry) {
+        let name = entry.name();
         assert!(
             is_identifier(name),
             "function name `{name}` is not an identifier"
         );
         assert!(
-            !BUILTINS.iter().any(|b| b.name == name)
-                && !POLY_FUNCTIONS.iter().any(|(n, _)| *n == name)
-                && constant(name).is_none()
-                && name != "s",
+            !BUILTINS.iter().any(|b| b.name == name) && constant(name).is_none() && name != "s",
             "function name `{name}` is reserved (a built-in function, a constant or `s`)"
         );
-        Arc::make_mut(&mut self.table).insert(name, function);
+        Arc::make_mut(&mut self.table).insert(name, entry);
     }
 
-    /// The function named `name` (scalar-valued; not the polynomial [`POLY_FUNCTIONS`]).
+    /// The scalar function named `name` (not a polynomial-valued one: see
+    /// [`Functions::polynomial`]).
     pub fn get(&self, name: &str) -> Option<&Function> {
+        match self.table.get(name)? {
+            FunctionEntry::Scalar(f) => Some(f),
+            FunctionEntry::Polynomial(_) => None,
+        }
+    }
+
+    /// The polynomial-valued function named `name`.
+    pub fn polynomial(&self, name: &str) -> Option<&PolynomialFunction> {
+        match self.table.get(name)? {
+            FunctionEntry::Polynomial(p) => Some(p),
+            FunctionEntry::Scalar(_) => None,
+        }
+    }
+
+    /// The function of any kind named `name`.
+    pub fn entry(&self, name: &str) -> Option<&FunctionEntry> {
         self.table.get(name)
     }
 
     /// Every scalar function, built-ins first, then in registration order.
     pub fn iter(&self) -> impl Iterator<Item = &Function> {
+        self.table.values().filter_map(|e| match e {
+            FunctionEntry::Scalar(f) => Some(f),
+            FunctionEntry::Polynomial(_) => None,
+        })
+    }
+
+    /// Every function of either kind, built-ins first, then in registration order (what
+    /// `blocksim blocks` lists).
+    pub fn entries(&self) -> impl Iterator<Item = &FunctionEntry> {
         self.table.values()
     }
 
     /// The arity of any function known to expressions (scalar or polynomial-valued).
     pub fn arity(&self, name: &str) -> Option<Arity> {
-        self.get(name).map(|f| f.arity).or_else(|| {
-            POLY_FUNCTIONS
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, a)| *a)
-        })
+        self.table.get(name).map(FunctionEntry::arity)
     }
 
     /// All function names (polynomial-valued ones included), for suggestions and for rejecting
     /// parameters that would collide.
     pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        self.table
-            .keys()
-            .copied()
-            .chain(POLY_FUNCTIONS.iter().map(|(n, _)| *n))
+        self.table.keys().copied()
     }
 
     /// Call a scalar function: `None` if there is no such scalar function, `Some(Err)` on a
@@ -349,6 +457,22 @@ impl Functions {
         Some((function.f)(args))
     }
 
+    /// Call a polynomial-valued function: `None` if there is no such function, `Some(Err)` on
+    /// a wrong argument count or values the function refuses, `Some(Ok(coefficients))`
+    /// otherwise, ascending powers of `s` (see [`PolynomialFunction::f`]).
+    pub fn call_polynomial(&self, name: &str, args: &[f64]) -> Option<Result<Vec<f64>, String>> {
+        let function = self.polynomial(name)?;
+        if !function.arity.accepts(args.len()) {
+            return Some(Err(arity_message(name, function.arity, args.len())));
+        }
+        Some((function.f)(args))
+    }
+
+    /// The message for a polynomial-valued function called where a number is needed.
+    pub fn polynomial_message(name: &str) -> String {
+        format!("{name}() gives a polynomial in s: it is only allowed in a transfer function")
+    }
+
     /// "unknown function 'name'", with a hint or a near match among these functions.
     pub fn unknown_message(&self, name: &str) -> String {
         let mut msg = format!("unknown function '{name}'");
@@ -360,12 +484,6 @@ impl Functions {
         msg
     }
 }
-
-/// Functions whose value is a polynomial in `s`; only [`crate::load::tf`] can evaluate them, but the
-/// parser must know them to check names and argument counts.
-///
-/// `Niy(n, To, Td)` is the numerator polynomial N_iy of eq. (64) (see [`crate::load::series`]).
-pub static POLY_FUNCTIONS: &[(&str, Arity)] = &[("Niy", Arity::Exactly(3))];
 
 /// The named constants; they cannot be shadowed.
 pub static CONSTANTS: &[(&str, f64)] = &[("pi", std::f64::consts::PI), ("e", std::f64::consts::E)];
@@ -886,11 +1004,9 @@ impl Expr {
                     .collect::<Result<Vec<_>, _>>()?;
                 match scope.functions.call(name, &vals) {
                     Some(r) => r.map_err(|m| EvalFail::new(m, Some(name)))?,
-                    None if POLY_FUNCTIONS.iter().any(|(n, _)| n == name) => {
+                    None if scope.functions.polynomial(name).is_some() => {
                         return Err(EvalFail::new(
-                            format!(
-                                "{name}() gives a polynomial in s: it is only allowed in a transfer function"
-                            ),
+                            Functions::polynomial_message(name),
                             Some(name),
                         ))
                     }
@@ -1074,9 +1190,87 @@ mod tests {
         assert_eq!(e.column, Some(3));
         let e = parse("Kx", s.functions()).unwrap().eval(&s).unwrap_err();
         assert_eq!(e.column, None);
-        let e = eval_str("1 + Niy(2, 1, 1)", &s).unwrap_err();
-        assert!(e.message.contains("only allowed in a transfer function"));
-        assert_eq!(e.column, Some(5));
+        // A polynomial-valued function parses (name and arity are known) but has no number.
+        let mut functions = Functions::default();
+        functions.register_polynomial(LAG);
+        let s = Scope::with_functions(functions);
+        let e = eval_str("1 + lag(2, 1)", &s).unwrap_err();
+        assert_eq!(
+            (e.message.as_str(), e.column),
+            (
+                "lag() gives a polynomial in s: it is only allowed in a transfer function",
+                Some(5)
+            )
+        );
+        let e = eval_str("lag(2)", &s).unwrap_err();
+        assert_eq!(
+            (e.message.as_str(), e.column),
+            (
+                "wrong number of arguments to 'lag': expected 2, got 1",
+                Some(1)
+            )
+        );
+    }
+
+    /// A polynomial a host might register: `lag(T, n) = (1 + T s)^n`, ascending coefficients
+    /// `C(n, k) T^k`.
+    const LAG: PolynomialFunction = PolynomialFunction {
+        name: "lag",
+        arity: Arity::Exactly(2),
+        args: "T, n",
+        doc: "(1 + T s)^n",
+        f: |a| {
+            let (t, n) = (a[0], a[1]);
+            if !(n.fract() == 0.0 && (0.0..=10.0).contains(&n)) {
+                return Err(format!("`lag`: n = {n} must be an integer from 0 to 10"));
+            }
+            let mut c = vec![1.0];
+            for _ in 0..n as usize {
+                let mut next = vec![0.0; c.len() + 1];
+                for (k, ck) in c.iter().enumerate() {
+                    next[k] += ck;
+                    next[k + 1] += ck * t;
+                }
+                c = next;
+            }
+            Ok(c)
+        },
+    };
+
+    #[test]
+    fn polynomial_functions_share_the_namespace() {
+        let mut functions = Functions::default();
+        functions.register_polynomial(LAG);
+        assert!(functions.get("lag").is_none());
+        assert_eq!(functions.arity("lag"), Some(Arity::Exactly(2)));
+        // (1 + 2 s)^2 = 1 + 4 s + 4 s^2.
+        assert_eq!(
+            functions.call_polynomial("lag", &[2.0, 2.0]),
+            Some(Ok(vec![1.0, 4.0, 4.0]))
+        );
+        assert!(functions.call("lag", &[2.0, 2.0]).is_none());
+        assert!(functions.names().any(|n| n == "lag"));
+        let listed: Vec<(&str, bool)> = functions
+            .entries()
+            .map(|e| (e.name(), e.is_polynomial()))
+            .collect();
+        assert_eq!(listed.len(), BUILTINS.len() + 1);
+        assert_eq!(listed.last(), Some(&("lag", true)));
+        // A scalar registration of the same name replaces it, keeping its place.
+        functions.register(Function {
+            name: "lag",
+            arity: Arity::Exactly(1),
+            args: "x",
+            doc: "x",
+            f: |a| Ok(a[0]),
+        });
+        assert!(functions.polynomial("lag").is_none());
+        assert_eq!(functions.call("lag", &[3.0]), Some(Ok(3.0)));
+        assert_eq!(functions.entries().count(), BUILTINS.len() + 1);
+        // Without the registration it is an unknown function (no built-in is within the
+        // suggestion distance of 1 for a three-letter name: `ln` and `tan` are 2 away).
+        let e = parse("lag(1, 2)", &Functions::default()).unwrap_err();
+        assert_eq!(e.message, "unknown function 'lag'");
     }
 
     #[test]

@@ -272,7 +272,8 @@ pub fn evaluate(
         let v = match &defs[i] {
             Def::Number(v) => *v,
             // Parsing already succeeded and names were checked, so an error here is rare
-            // (e.g. Niy() used outside a transfer function). Re-parsing the short text is
+            // (e.g. a polynomial-valued function such as the paper's Niy() used outside a
+            // transfer function). Re-parsing the short text is
             // cheaper than threading columns through the tree.
             Def::Expr { text, .. } => {
                 expr::eval_str(text, &work).map_err(|e| fail(names[i], e.message, e.column))?
@@ -471,6 +472,19 @@ mod tests {
         assert_eq!(s.get("p0"), Some(20_000.0));
     }
 
+    /// A scope whose expressions may call a polynomial-valued `quad(a, b, c)` = a + b s + c s^2.
+    fn with_quad() -> Scope {
+        let mut functions = Functions::default();
+        functions.register_polynomial(expr::PolynomialFunction {
+            name: "quad",
+            arity: expr::Arity::Exactly(3),
+            args: "a, b, c",
+            doc: "a + b s + c s^2",
+            f: |a| Ok(a.to_vec()),
+        });
+        Scope::with_functions(functions)
+    }
+
     #[test]
     fn wrong_kinds_and_reserved_names() {
         let e = evaluate(
@@ -483,10 +497,19 @@ mod tests {
         assert!(e.message.contains("found a list"), "{e}");
         let e = evaluate(&params(&[("K", Value::Bool(true))]), &[], &Scope::default()).unwrap_err();
         assert!(e.message.contains("found a boolean"), "{e}");
-        for bad in ["e", "pi", "s", "exp", "Niy", "K m", "1K", ""] {
+        for bad in ["e", "pi", "s", "exp", "K m", "1K", ""] {
             let e = evaluate(&params(&[(bad, n(1.0))]), &[], &Scope::default()).unwrap_err();
             assert_eq!(e.param, bad);
         }
+        // A registered polynomial-valued function's name is taken too.
+        let e = evaluate(&params(&[("quad", n(1.0))]), &[], &with_quad()).unwrap_err();
+        assert_eq!(
+            (e.param.as_str(), e.message.as_str()),
+            (
+                "quad",
+                "'quad' is the name of a function: rename the parameter"
+            )
+        );
         // An overridden default must still be valid.
         let e = evaluate(
             &params(&[("K", t("2*"))]),
@@ -503,7 +526,7 @@ mod tests {
         assert!(e.message.contains("evaluates to inf ('1/0')"), "{e}");
         let e = evaluate(&params(&[("K", n(f64::NAN))]), &[], &Scope::default()).unwrap_err();
         assert!(e.message.contains("evaluates to NaN"), "{e}");
-        let e = evaluate(&params(&[("K", t("Niy(2, 1, 1)"))]), &[], &Scope::default()).unwrap_err();
+        let e = evaluate(&params(&[("K", t("quad(2, 1, 1)"))]), &[], &with_quad()).unwrap_err();
         assert!(
             e.message.contains("only allowed in a transfer function"),
             "{e}"

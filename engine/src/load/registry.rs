@@ -7,7 +7,7 @@
 use indexmap::IndexMap;
 
 use crate::block::Block;
-use crate::load::expr::{self, Function, Functions, Scope};
+use crate::load::expr::{self, Function, Functions, PolynomialFunction, Scope};
 use crate::load::spec::Value;
 use crate::load::tf::{self, TransferFunction};
 
@@ -113,8 +113,9 @@ impl BuildError {
 }
 
 /// Every block type the loader knows, in the order `blocksim blocks` lists them.
-/// With the block types, the functions diagram expressions may call (the built-in math ones
-/// and what the host registers with [`Registry::register_function`]).
+/// With the block types, the functions diagram expressions may call: the built-in math ones,
+/// and what the host registers with [`Registry::register_function`] (scalar-valued) and
+/// [`Registry::register_polynomial`] (polynomials in `s`, for transfer functions).
 #[derive(Clone, Default)]
 pub struct Registry {
     types: IndexMap<&'static str, BlockType>,
@@ -153,14 +154,27 @@ impl Registry {
     ///
     /// # Panics
     /// When the name is not an identifier or is reserved: a built-in math function
-    /// ([`expr::BUILTINS`]), `Niy`, the constants `pi` and `e`, or `s`. This is a mistake in
-    /// the host's code, found the first time the registry is built.
+    /// ([`expr::BUILTINS`]), the constants `pi` and `e`, or `s`. This is a mistake in the
+    /// host's code, found the first time the registry is built.
     pub fn register_function(&mut self, function: Function) {
         self.functions.register(function);
     }
 
-    /// The functions expressions may call: the built-in ones, then the registered ones in
-    /// registration order.
+    /// Add a function whose value is a polynomial in `s`, callable only inside a transfer
+    /// function (a `tf:` field; elsewhere its call is an error saying so), its arguments
+    /// constants. `function.f` returns the coefficients in **ascending** powers of `s`
+    /// (`[c0, c1, c2]` is `c0 + c1 s + c2 s^2`). Scalar and polynomial functions share one
+    /// namespace: a later registration of the same name, of either kind, replaces the earlier
+    /// one.
+    ///
+    /// # Panics
+    /// As [`Registry::register_function`].
+    pub fn register_polynomial(&mut self, function: PolynomialFunction) {
+        self.functions.register_polynomial(function);
+    }
+
+    /// The functions expressions may call: the built-in ones, then the registered ones (both
+    /// kinds) in registration order.
     pub fn functions(&self) -> &Functions {
         &self.functions
     }

@@ -13,7 +13,9 @@
 //! - `^` needs a constant exponent; a base containing `s` needs an integer exponent (a negative
 //!   one gives the reciprocal), limited to [`MAX_POWER`];
 //! - scalar functions (`exp`, `sqrt`, ...) only of constant subexpressions;
-//! - `Niy(n, To, Td)` is the polynomial N_iy of eq. (64), computed by [`crate::load::series`].
+//! - a polynomial-valued function the host registered
+//!   ([`crate::Registry::register_polynomial`], e.g. the paper's `Niy(n, To, Td)`, N_iy of
+//!   eq. (64), from the `blocksim-paper` crate) of constant arguments is that polynomial.
 //!
 //! The result is *normalised*: numerator and denominator are divided by the denominator's
 //! highest coefficient, so the denominator is monic (a realisation can read the state-space
@@ -26,15 +28,11 @@
 use nalgebra::Complex;
 
 use crate::load::expr::{self, BinOp, EvalFail, Expr, ExprError, Scope};
-use crate::load::series::niy_coefficients;
 use crate::suggest::did_you_mean;
 
 /// Largest integer exponent accepted on an expression containing `s` (degrees beyond this are
 /// certainly a typo, and would be numerically meaningless anyway).
 pub const MAX_POWER: u32 = 64;
-
-/// Largest observer order accepted by `Niy(n, ...)`, for the same reason.
-pub const MAX_NIY_ORDER: usize = 64;
 
 /// Largest polynomial degree any intermediate result may reach (nested powers such as
 /// `((1+s)^64)^64)^64` would otherwise take hours to expand).
@@ -320,11 +318,14 @@ fn eval_rat(e: &Expr, scope: &Scope, var: &str, depth: usize) -> Result<Rat, Eva
                     }
                 }
             }
-            if name == "Niy" {
-                Rat {
-                    num: niy(&consts).map_err(|m| EvalFail::new(m, Some(name)))?,
+            if let Some(r) = scope.functions().call_polynomial(name, &consts) {
+                // Ascending coefficients (`PolynomialFunction::f`); the degree is checked as
+                // any intermediate result's, the finiteness with the final coefficients.
+                let coefficients = r.map_err(|m| EvalFail::new(m, Some(name)))?;
+                check_degree(Rat {
+                    num: Poly(coefficients).trimmed(),
                     den: Poly::constant(1.0),
-                }
+                })?
             } else {
                 match scope.functions().call(name, &consts) {
                     Some(r) => Rat::constant(r.map_err(|m| EvalFail::new(m, Some(name)))?),
@@ -378,31 +379,6 @@ fn power(base: Rat, exp: Rat, var: &str) -> Result<Rat, EvalFail> {
     } else {
         Rat { num, den }
     })
-}
-
-/// `Niy(n, To, Td)` as a polynomial, validating `n`.
-fn niy(args: &[f64]) -> Result<Poly, String> {
-    let (n, to, td) = match args {
-        [n, to, td] => (*n, *to, *td),
-        _ => {
-            return Err(format!(
-                "wrong number of arguments to 'Niy': expected 3, got {}",
-                args.len()
-            ))
-        }
-    };
-    if !(n.is_finite() && n.fract() == 0.0 && n >= 2.0) {
-        return Err(format!(
-            "Niy(n, To, Td) needs an integer observer order n >= 2, got n = {n}"
-        ));
-    }
-    if n > MAX_NIY_ORDER as f64 {
-        return Err(format!(
-            "Niy(n, To, Td): n = {n} is too large (at most {MAX_NIY_ORDER})"
-        ));
-    }
-    // n is an integer in 2..=MAX_NIY_ORDER, so the conversion is exact.
-    Ok(Poly(niy_coefficients(n as usize, to, td)?).trimmed())
 }
 
 /// Evaluate a rational expression in `s` to (numerator, denominator), ascending, trimmed of
@@ -609,31 +585,74 @@ mod tests {
         assert_eq!(tf("0*s/(1+s)", &sc).num.0, vec![0.0]);
     }
 
+    /// A polynomial a host might register: `poly(c0, c1, ...)` is `c0 + c1 s + ...` (its
+    /// arguments are the ascending coefficients), at most 5 of them.
+    const POLY: expr::PolynomialFunction = expr::PolynomialFunction {
+        name: "poly",
+        arity: expr::Arity::AtLeast(1),
+        args: "c0, c1, ...",
+        doc: "c0 + c1 s + ...",
+        f: |a| {
+            if a.len() > 5 {
+                return Err(format!("`poly`: at most 5 coefficients, got {}", a.len()));
+            }
+            Ok(a.to_vec())
+        },
+    };
+
+    fn with_poly(pairs: &[(&str, f64)]) -> Scope {
+        let mut functions = expr::Functions::default();
+        functions.register_polynomial(POLY);
+        let mut sc = Scope::with_functions(functions);
+        sc.values = pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+        sc
+    }
+
     #[test]
-    fn niy_in_a_transfer_function() {
-        // F_i of Fig. 10: Km s N_iy(s)/(1 + To s)^(n-1); N_iy^2 = To^2 + 2 To Td + Td^2/2 (64).
-        let (to, td, km) = (0.25, 0.3, 0.01);
-        let sc = scope(&[("To", to), ("Td", td), ("Km", km), ("n", 2.0)]);
-        let f = tf("Km*s*Niy(n, To, Td)/(1 + To*s)^(n-1)", &sc);
-        let n2 = to * to + 2.0 * to * td + td * td / 2.0;
-        assert_eq!(f.num.0.len(), 2);
-        assert!((f.num.0[1] - km * n2 / to).abs() <= 1e-14 * km * n2 / to);
-        assert!(f.is_biproper());
-        for n in 2..=5 {
-            let sc = scope(&[("To", to), ("Td", td), ("Km", km), ("n", n as f64)]);
-            let f = tf("Km*s*Niy(n, To, Td)/(1 + To*s)^(n-1)", &sc);
-            assert_eq!(f.den.degree(), n - 1);
-            assert!(f.is_biproper(), "n = {n}");
-        }
-        let e = tf_err("Niy(1.5, To, Td)/(1+s)", &sc);
-        assert!(e.message.contains("n >= 2"), "{}", e.message);
-        let e = tf_err("Niy(1, To, Td)/(1+s)", &sc);
-        assert!(e.message.contains("n >= 2"), "{}", e.message);
-        let e = tf_err("Niy(s, To, Td)/(1+s)", &sc);
+    fn registered_polynomials_in_a_transfer_function() {
+        let sc = with_poly(&[("a", 3.0)]);
+        // (1 + 2 s)/(4 + 2 s^2), normalised by the leading 2: (0.5 + s)/(2 + s^2).
+        let g = tf("poly(1, 2)/poly(4, 0, 2)", &sc);
+        assert_eq!(g.num.0, vec![0.5, 1.0]);
+        assert_eq!(g.den.0, vec![2.0, 0.0, 1.0]);
+        // Combined with the rest of the algebra: a s poly(1, 1) / (1 + s)^2 = (3 s + 3 s^2)/(1 + s)^2.
+        let g = tf("a*s*poly(1, 1)/(1 + s)^2", &sc);
+        assert_eq!(g.num.0, vec![0.0, 3.0, 3.0]);
+        assert_eq!(g.den.0, vec![1.0, 2.0, 1.0]);
+        // Exact-zero top coefficients are dropped; all zeros is the zero polynomial.
+        assert_eq!(tf("poly(2, 0, 0)/(1 + s)", &sc).num.0, vec![2.0]);
+        assert_eq!(tf("poly(0)/(1 + s)", &sc).num.0, vec![0.0]);
+        // The function's refusal, at its column.
+        let e = tf_err("1/(1 + poly(1, 2, 3, 4, 5, 6))", &sc);
+        assert_eq!(
+            (e.message.as_str(), e.column),
+            ("`poly`: at most 5 coefficients, got 6", Some(8))
+        );
+        // Its arguments are constants.
+        let e = tf_err("poly(s, 1)/(1 + s)^2", &sc);
+        assert_eq!(
+            (e.message.as_str(), e.column),
+            ("poly() of an expression containing s", Some(1))
+        );
+        // A non-finite coefficient names its power.
+        let e = tf_err("poly(1, exp(1000))/(1 + s)^2", &sc);
         assert!(
-            e.message.contains("Niy() of an expression containing s"),
+            e.message
+                .starts_with("the coefficient of s^1 in the numerator is inf (not finite)"),
             "{}",
             e.message
+        );
+        // Not a number outside a transfer function.
+        let e = expr::eval_str("poly(1)", &sc).unwrap_err();
+        assert_eq!(
+            e.message,
+            "poly() gives a polynomial in s: it is only allowed in a transfer function"
+        );
+        // Without the registration the engine does not know it.
+        let e = tf_err("poly(1, 2)/(1 + s)^2", &scope(&[]));
+        assert_eq!(
+            (e.message.as_str(), e.column),
+            ("unknown function 'poly'", Some(1))
         );
     }
 
