@@ -6,6 +6,14 @@
 //! arguments are all numbers (the paper's tuning rules included) is evaluated once. Evaluation
 //! then walks that tree with no allocation and no name lookup.
 //!
+//! Every function of the registry the diagram is compiled with may be called, of the inputs
+//! too: the built-in math ones as below, a host-registered one (`Registry::register_function`)
+//! through its `fn` pointer, resolved at build time, its arguments gathered in a buffer of the
+//! node's own (sized at build time). A registered function is taken as smooth (no mode, no
+//! zero crossing); one that refuses its arguments at run time gives NaN, which the run reports
+//! as this block's non-finite output. A polynomial-valued function (`Niy`) is for transfer
+//! functions only.
+//!
 //! # Corners
 //!
 //! Every `abs`, `sign`, `min` and `max` left in the tree is a corner and gets a mode, frozen
@@ -18,10 +26,14 @@
 //! # Linear model
 //!
 //! The exact derivative of the expression at the operating point, by forward-mode dual numbers
-//! over the tree (the corners in their current modes).
+//! over the tree (the corners in their current modes); a host-registered function's partial
+//! derivatives by central differences (step `eps^(1/3) max(1, |a|)`, about 1e-10 relative for
+//! a smooth function), the only part that is not exact.
+
+use std::cell::RefCell;
 
 use blocksim_engine::block::{Block, LinearModel, Ports};
-use blocksim_engine::load::expr::{self, BinOp, Expr, Scope};
+use blocksim_engine::load::expr::{self, BinOp, Expr, Function, Functions, Scope};
 use blocksim_engine::registry::{
     describe_expr_error, BlockArgs, BlockType, BuildError, ParamDoc, ParamKind, Registry,
 };
@@ -43,7 +55,7 @@ pub static FCN: BlockType = BlockType {
             name: "expr",
             kind: ParamKind::Text,
             default: None,
-            doc: "The expression: + - * / ^, exp ln log10 sqrt sin cos tan abs sign min max, pi, e, the parameters, and u1..un (an input name wins over a parameter of the same name). Unlike Simulink's Fcn there is no u(i) indexing: write u1, u2.",
+            doc: "The expression: + - * / ^, the functions of expressions (exp ln log10 sqrt sin cos tan abs sign min max, and the host's: see \"Functions of expressions\"), pi, e, the parameters, and u1..un (an input name wins over a parameter of the same name). Unlike Simulink's Fcn there is no u(i) indexing: write u1, u2.",
         },
         ParamDoc {
             name: "inputs",
@@ -124,6 +136,14 @@ enum Node {
     Neg(Box<Node>),
     Binary(BinOp, Box<Node>, Box<Node>),
     Smooth(Smooth, Box<Node>),
+    /// A host-registered function of non-constant arguments; `values` holds the arguments
+    /// while it is called (one slot per argument, so evaluation allocates nothing; each node
+    /// has its own, so nested calls do not share one).
+    Call {
+        function: Function,
+        args: Vec<Node>,
+        values: RefCell<Vec<f64>>,
+    },
     /// A corner: its function, arguments, its index in the mode table and the offset of its
     /// first zero-crossing function.
     Corner {
@@ -218,15 +238,16 @@ impl Compiler<'_> {
                         _ => None,
                     })
                     .collect();
+                let functions = self.scope.functions();
+                if functions.polynomial(name).is_some() {
+                    return Err(self.fail(Functions::polynomial_message(name), Some(name)));
+                }
                 if let Some(values) = consts {
                     // Every argument is a number: evaluate once (also the tuning rules).
-                    return match self.scope.functions().call(name, &values) {
+                    return match functions.call(name, &values) {
                         Some(Ok(v)) => Ok(Node::Const(v)),
                         Some(Err(m)) => Err(self.fail(m, Some(name))),
-                        None => Err(self.fail(
-                            format!("{name}() cannot be evaluated in an fcn"),
-                            Some(name),
-                        )),
+                        None => Err(self.fail(functions.unknown_message(name), Some(name))),
                     };
                 }
                 if let Some(f) = Smooth::from_name(name) {
@@ -239,12 +260,17 @@ impl Compiler<'_> {
                     "min" => Corner::Min,
                     "max" => Corner::Max,
                     _ => {
-                        return Err(self.fail(
-                            format!(
-                                "{name}() of an input is not available in fcn; it takes exp, ln, log10, sqrt, sin, cos, tan, abs, sign, min, max (other functions only of parameters)"
-                            ),
-                            Some(name),
-                        ))
+                        // Not a built-in: a function the host registered (the parser checked
+                        // the name and the argument count against the same table).
+                        let Some(function) = functions.get(name) else {
+                            return Err(self.fail(functions.unknown_message(name), Some(name)));
+                        };
+                        let values = RefCell::new(vec![0.0; args.len()]);
+                        return Ok(Node::Call {
+                            function: *function,
+                            args,
+                            values,
+                        });
                     }
                 };
                 let zc_count = match kind {
@@ -263,6 +289,38 @@ impl Compiler<'_> {
             }
         })
     }
+}
+
+/// `function` of `args`, each argument's value from `arg`, gathered in `values`; NaN when the
+/// function refuses them (the run then reports this block's output as not finite).
+fn call_registered(
+    function: &Function,
+    args: &[Node],
+    values: &RefCell<Vec<f64>>,
+    mut arg: impl FnMut(&Node) -> f64,
+) -> f64 {
+    for (k, a) in args.iter().enumerate() {
+        let v = arg(a);
+        values.borrow_mut()[k] = v;
+    }
+    (function.f)(&values.borrow()).unwrap_or(f64::NAN)
+}
+
+/// The partial derivatives of `function` at `at` by central differences, step
+/// `eps^(1/3) max(1, |a_k|)` (error about `eps^(2/3)` relative for a smooth function).
+fn registered_slopes(function: &Function, at: &[f64]) -> Vec<f64> {
+    let mut point = at.to_vec();
+    (0..at.len())
+        .map(|k| {
+            let h = f64::EPSILON.cbrt() * at[k].abs().max(1.0);
+            point[k] = at[k] + h;
+            let up = (function.f)(&point).unwrap_or(f64::NAN);
+            point[k] = at[k] - h;
+            let down = (function.f)(&point).unwrap_or(f64::NAN);
+            point[k] = at[k];
+            (up - down) / (2.0 * h)
+        })
+        .collect()
 }
 
 fn binary(op: BinOp, x: f64, y: f64) -> f64 {
@@ -338,6 +396,11 @@ impl Fcn {
                 binary(*op, x, self.eval(b, u, z))
             }
             Node::Smooth(f, a) => f.value(self.eval(a, u, z)),
+            Node::Call {
+                function,
+                args,
+                values,
+            } => call_registered(function, args, values, |a| self.eval(a, u, z)),
             Node::Corner {
                 kind,
                 args,
@@ -400,6 +463,11 @@ impl Fcn {
                 binary(*op, x, self.settle(b, u, changed))
             }
             Node::Smooth(f, a) => f.value(self.settle(a, u, changed)),
+            Node::Call {
+                function,
+                args,
+                values,
+            } => call_registered(function, args, values, |a| self.settle(a, u, changed)),
             Node::Corner {
                 kind, args, mode, ..
             } => {
@@ -466,6 +534,23 @@ impl Fcn {
                 let (v, g) = self.dual(a, u);
                 let d = f.slope(v);
                 (f.value(v), g.into_iter().map(|x| d * x).collect())
+            }
+            Node::Call { function, args, .. } => {
+                let duals: Vec<(f64, Vec<f64>)> = args.iter().map(|a| self.dual(a, u)).collect();
+                let at: Vec<f64> = duals.iter().map(|(v, _)| *v).collect();
+                let value = (function.f)(&at).unwrap_or(f64::NAN);
+                let slopes = registered_slopes(function, &at);
+                let mut g = vec![0.0; n];
+                for (d, (_, ga)) in slopes.iter().zip(&duals) {
+                    for (gi, ai) in g.iter_mut().zip(ga) {
+                        // An argument that does not depend on input i adds nothing, even
+                        // where the slope is not finite.
+                        if *ai != 0.0 {
+                            *gi += d * ai;
+                        }
+                    }
+                }
+                (value, g)
             }
             Node::Binary(op, a, b) => {
                 let ((x, gx), (y, gy)) = (self.dual(a, u), self.dual(b, u));

@@ -165,3 +165,119 @@ fn errors_name_the_expression_and_column() {
     assert_eq!(b.ports().zero_crossings, 0);
     assert_eq!(out(&*b, &[1.5]), 6.0);
 }
+
+/// A function a host registers: the hypotenuse `sqrt(a^2 + b^2)`, refusing negative lengths.
+const HYPOT: blocksim_engine::Function = blocksim_engine::Function {
+    name: "hypot",
+    arity: blocksim_engine::Arity::Exactly(2),
+    args: "a, b",
+    doc: "sqrt(a^2 + b^2)",
+    f: |a| {
+        if a.iter().any(|x| *x < 0.0) {
+            return Err("`hypot`: lengths must be >= 0".into());
+        }
+        Ok((a[0] * a[0] + a[1] * a[1]).sqrt())
+    },
+};
+
+fn registry_with_hypot() -> blocksim_engine::Registry {
+    let mut registry = blocksim_blocks::standard_registry();
+    registry.register_function(HYPOT);
+    registry
+}
+
+/// An fcn built through `registry`, its expressions in a scope with the registry's functions.
+fn fcn_in(
+    registry: &blocksim_engine::Registry,
+    expr: &str,
+    inputs: f64,
+) -> Result<Box<dyn Block>, blocksim_engine::registry::BuildError> {
+    use blocksim_engine::load::spec::{BlockSpec, Inputs};
+    let scope = blocksim_engine::load::expr::Scope::with_functions(registry.functions().clone());
+    let mut spec = BlockSpec {
+        kind: "fcn".to_string(),
+        inputs: Inputs::None,
+        fields: Default::default(),
+    };
+    spec.fields.insert("expr".to_string(), s(expr));
+    spec.fields.insert("inputs".to_string(), n(inputs));
+    let bt = registry.get("fcn").expect("fcn is registered");
+    let mut args = blocksim_engine::registry::BlockArgs::new(bt, &spec.fields, &scope);
+    (bt.build)(&mut args)
+}
+
+/// The registry the diagram is compiled with decides what an fcn may call: a host-registered
+/// function of the inputs, compiled from a string. 3-4-5 and 5-12-13 triangles: every square,
+/// sum and root is exact in f64, so y = hypot(3, 4) + 1 = 6 and the nested call gives 13.
+#[test]
+fn a_host_registered_function_of_the_inputs() {
+    let yaml = "simulation: {stop: 1}
+blocks:
+  a: {type: constant, value: 3}
+  b: {type: constant, value: 4}
+  y: {type: fcn, inputs: 2, expr: 'hypot(u1, u2) + 1', in: [a, b]}
+  nested: {type: fcn, inputs: 2, expr: 'hypot(hypot(u1, u2), 12*u2/u2)', in: [a, b]}
+record: [y, nested]
+";
+    let mut sim = blocksim_engine::Simulation::from_str(yaml, &registry_with_hypot()).unwrap();
+    sim.run().unwrap();
+    assert_eq!(sim.value("y"), Some(6.0));
+    assert_eq!(sim.value("nested"), Some(13.0));
+    // Without the registration the same text is an unknown function, located.
+    let e = blocksim_engine::Simulation::from_str(yaml, &blocksim_blocks::standard_registry())
+        .err()
+        .expect("hypot is not registered");
+    let message = e.to_string();
+    assert!(
+        message.contains("unknown function 'hypot' in \"hypot(u1, u2) + 1\" at column 1"),
+        "{message}"
+    );
+    // Located: the file, the line of block `y` (5), the block and the field.
+    assert!(
+        message.starts_with("diagram.yaml:5: block `y`, parameter `expr`:"),
+        "{message}"
+    );
+}
+
+/// Built directly in a scope with the registered function: the value, the zero crossings (a
+/// registered function has none), its refusal at run time as NaN, and its linear model:
+/// d hypot/du1 = u1/hypot = 3/5, d/du2 = 4/5, by central differences to about eps^(2/3).
+#[test]
+fn a_registered_function_value_and_slopes() {
+    let registry = registry_with_hypot();
+    let mut b = fcn_in(&registry, "2*hypot(u1, u2)", 2.0).unwrap();
+    assert_eq!(b.ports().zero_crossings, 0);
+    let u = [3.0, 4.0];
+    b.update_mode(0.0, &mut [], &u);
+    assert_eq!(out(&*b, &u), 10.0);
+    assert!(out(&*b, &[-3.0, 4.0]).is_nan());
+    let lm = b.linear_model(0.0, &[], &u).unwrap();
+    let expected = [2.0 * 3.0 / 5.0, 2.0 * 4.0 / 5.0];
+    for (got, want) in lm.d.iter().zip(expected) {
+        assert!((got - want).abs() <= 1e-9, "{:?} vs {expected:?}", lm.d);
+    }
+    // Of numbers only it is evaluated once, and a refusal is then a build error.
+    let e = fcn_in(&registry, "u1 + hypot(-1, 2)", 1.0).err().unwrap();
+    assert_eq!(
+        e.message,
+        "`hypot`: lengths must be >= 0 in \"u1 + hypot(-1, 2)\" at column 6"
+    );
+}
+
+/// A polynomial-valued function (the paper's Niy is one) belongs in transfer functions only.
+#[test]
+fn a_polynomial_function_is_refused_with_the_reason() {
+    let mut registry = blocksim_blocks::standard_registry();
+    registry.register_polynomial(blocksim_engine::PolynomialFunction {
+        name: "quad",
+        arity: blocksim_engine::Arity::Exactly(3),
+        args: "a, b, c",
+        doc: "a + b s + c s^2",
+        f: |a| Ok(a.to_vec()),
+    });
+    let e = fcn_in(&registry, "u1*quad(1, 2, 3)", 1.0).err().unwrap();
+    assert_eq!(
+        e.message,
+        "quad() gives a polynomial in s: it is only allowed in a transfer function in \"u1*quad(1, 2, 3)\" at column 4"
+    );
+}
