@@ -968,13 +968,10 @@ fn step_response(
         outs.join(", "),
         labels.join(", ")
     );
-    // The engine compiles files: the generated diagram lives in a temporary file only as long
-    // as compiling takes.
-    let tmp = std::env::temp_dir().join(format!("blocksim-step-{}.yaml", std::process::id()));
-    std::fs::write(&tmp, &yaml).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
-    let compiled = crate::load(&tmp, &[]);
-    let _ = std::fs::remove_file(&tmp);
-    let mut model = compiled.map_err(|e| format!("--step: the generated model: {e}"))?;
+    // Compiled from memory: the generated diagram is never a file (it includes none, so it
+    // reads nothing and there is nothing of it to protect from the output).
+    let mut model = blocksim_engine::compile::compile_str(&yaml, &[], &crate::registry())
+        .map_err(|e| format!("--step: the generated model: {e}"))?;
     if is_csv(path) {
         let csv = crate::plot::run_to_memory(&mut model, None, None)?.0;
         let mut text = String::from("t");
