@@ -272,13 +272,21 @@ fn run(args: RunArgs) -> Result<(), String> {
             started: false,
             status: None,
         };
-        // Compiled here, before any run: the sample hits decide the pacing (at sample hits
-        // when the diagram has any, every step otherwise), and the load registers the
-        // diagram's files. A single run is this model (one compile); a family compiles once
-        // per value in run_family. A load error is reported where run_family would report it.
+        // The first run's model (with --family, its first value's), compiled here, before any
+        // run: the sample hits decide the pacing (at sample hits when the diagram has any,
+        // every step otherwise), and the load registers the diagram's files, so an output
+        // over one is refused before anything runs. run_family runs this model first and
+        // compiles one per further value: N compiles for N runs. A load error is reported
+        // where run_family would report it.
         let compile_started = std::time::Instant::now();
-        let loaded = load(&args.set);
+        let loaded = load(&plot::first_run_sets(&args.set, args.family.as_deref()));
         let compile = compile_started.elapsed();
+        if loaded.is_err() && args.family.is_some() {
+            // The first value does not compile (`--family x=1,2` of a name the diagram lacks):
+            // run_family reports that, but an output over a file of the diagram is refused
+            // first, so the files come from the diagram without the family's value.
+            let _ = load(&args.set);
+        }
         hook.pace_each_step = loaded
             .as_ref()
             .map(|m| m.discrete.is_empty())
@@ -290,10 +298,7 @@ fn run(args: RunArgs) -> Result<(), String> {
         for path in out.into_iter().chain(plot) {
             output::check_not_an_input(path)?;
         }
-        let first = match args.family {
-            Some(_) => None,
-            None => Some(loaded.map(|model| (model, compile))),
-        };
+        let first = Some(loaded.map(|model| (model, compile)));
         let targets = plot::Targets {
             out,
             plot,

@@ -59,10 +59,25 @@ impl Family {
         })
     }
 
-    /// The label of one value, as in legends and file names: `Km=0.8`.
+    /// The label of one value, as in legends and file names: `Km=0.8`; also the `--set`
+    /// that run takes.
     pub fn label(&self, value: &str) -> String {
         format!("{}={}", self.name, value)
     }
+}
+
+/// The `--set` list of the first run of `run_family`: `sets`, then with a family its first
+/// value's `NAME=v`. A family that does not parse adds nothing (`run_family` reports it before
+/// it runs anything), so a caller can compile the first run's model ahead of `run_family`, as
+/// `blocksim run` does, and pass it as `first`.
+pub fn first_run_sets(sets: &[String], family: Option<&str>) -> Vec<String> {
+    let mut first = sets.to_vec();
+    if let Some(Ok(f)) = family.map(Family::parse) {
+        if let Some(v) = f.values.first() {
+            first.push(f.label(v));
+        }
+    }
+    first
 }
 
 /// `base.csv` -> `base_Km=0.8.csv` (the extension kept, `.csv` if there was none).
@@ -513,7 +528,7 @@ pub fn run_family(
         let mut sets = sets.to_vec();
         let label = match (&family, &value) {
             (Some(f), Some(v)) => {
-                sets.push(format!("{}={v}", f.name));
+                sets.push(f.label(v));
                 Some(f.label(v))
             }
             _ => None,
