@@ -13,7 +13,9 @@
 //! documentation runs the paper's Fig. 3 loop from a string). New block types implement
 //! [`Block`] (its [`Ports`], [`SampleTime`]) and register a [`BlockType`]; numeric functions
 //! diagram expressions may call are a [`Function`] (its [`Arity`]) given to
-//! [`Registry::register_function`]. Results come as a
+//! [`Registry::register_function`], polynomials in `s` for transfer functions a
+//! [`PolynomialFunction`] given to [`Registry::register_polynomial`] (both listed as a
+//! [`FunctionEntry`] of [`Functions`]). Results come as a
 //! [`MemoryRecorder`] or through any [`Recorder`]; failures as an [`Error`] naming the file,
 //! line, block and port. The modules stay public for the CLI and the analyses; their items are
 //! not all meant for hosts.
