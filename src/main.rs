@@ -272,13 +272,21 @@ fn run(args: RunArgs) -> Result<(), String> {
             started: false,
             status: None,
         };
-        // Compiled here, before any run: the sample hits decide the pacing (at sample hits
-        // when the diagram has any, every step otherwise), and the load registers the
-        // diagram's files. A single run is this model (one compile); a family compiles once
-        // per value in run_family. A load error is reported where run_family would report it.
+        // The first run's model (with --family, its first value's), compiled here, before any
+        // run: the sample hits decide the pacing (at sample hits when the diagram has any,
+        // every step otherwise), and the load registers the diagram's files, so an output
+        // over one is refused before anything runs. run_family runs this model first and
+        // compiles one per further value: N compiles for N runs. A load error is reported
+        // where run_family would report it.
         let compile_started = std::time::Instant::now();
-        let loaded = load(&args.set);
+        let loaded = load(&plot::first_run_sets(&args.set, args.family.as_deref()));
         let compile = compile_started.elapsed();
+        if loaded.is_err() && args.family.is_some() {
+            // The first value does not compile (`--family x=1,2` of a name the diagram lacks):
+            // run_family reports that, but an output over a file of the diagram is refused
+            // first, so the files come from the diagram without the family's value.
+            let _ = load(&args.set);
+        }
         hook.pace_each_step = loaded
             .as_ref()
             .map(|m| m.discrete.is_empty())
@@ -290,10 +298,7 @@ fn run(args: RunArgs) -> Result<(), String> {
         for path in out.into_iter().chain(plot) {
             output::check_not_an_input(path)?;
         }
-        let first = match args.family {
-            Some(_) => None,
-            None => Some(loaded.map(|model| (model, compile))),
-        };
+        let first = Some(loaded.map(|model| (model, compile)));
         let targets = plot::Targets {
             out,
             plot,
@@ -638,9 +643,9 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
     let (types, functions): (Vec<_>, Vec<_>) = match name {
         None => (
             registry.types().collect(),
-            registry.functions().iter().collect(),
+            registry.functions().entries().collect(),
         ),
-        Some(n) => match (registry.get(n), registry.functions().get(n)) {
+        Some(n) => match (registry.get(n), registry.functions().entry(n)) {
             (Some(t), _) => (vec![t], Vec::new()),
             (None, Some(f)) => (Vec::new(), vec![f]),
             (None, None) => {
@@ -648,9 +653,7 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
                     "unknown block type `{n}`{}",
                     blocksim_engine::suggest::did_you_mean(
                         n,
-                        registry
-                            .names()
-                            .chain(registry.functions().iter().map(|f| f.name))
+                        registry.names().chain(registry.functions().names())
                     )
                 ))
             }
@@ -683,7 +686,12 @@ fn blocks(name: Option<&str>, markdown: bool, out: Option<&Path>) -> Result<(), 
     if !functions.is_empty() {
         let _ = writeln!(text, "functions of expressions:");
         for f in functions {
-            let _ = writeln!(text, "  {}({}): {}", f.name, f.args, f.doc);
+            let kind = if f.is_polynomial() {
+                "(a polynomial in s, only in a transfer function) "
+            } else {
+                ""
+            };
+            let _ = writeln!(text, "  {}({}): {kind}{}", f.name(), f.args(), f.doc());
         }
     }
     let _ = fs::metadata(".");

@@ -13,7 +13,9 @@
 //! documentation runs the paper's Fig. 3 loop from a string). New block types implement
 //! [`Block`] (its [`Ports`], [`SampleTime`]) and register a [`BlockType`]; numeric functions
 //! diagram expressions may call are a [`Function`] (its [`Arity`]) given to
-//! [`Registry::register_function`]. Results come as a
+//! [`Registry::register_function`], polynomials in `s` for transfer functions a
+//! [`PolynomialFunction`] given to [`Registry::register_polynomial`] (both listed as a
+//! [`FunctionEntry`] of [`Functions`]). Results come as a
 //! [`MemoryRecorder`] or through any [`Recorder`]; failures as an [`Error`] naming the file,
 //! line, block and port. The modules stay public for the CLI and the analyses; their items are
 //! not all meant for hosts.
@@ -37,7 +39,7 @@ pub mod suggest;
 pub use block::{Block, Ports, SampleTime};
 pub use compile::Model;
 pub use error::{Error, Result};
-pub use load::expr::{Arity, Function, Functions};
+pub use load::expr::{Arity, Function, FunctionEntry, Functions, PolynomialFunction};
 pub use load::source::{DiagramSource, FileSystem, MemorySource};
 pub use registry::{BlockType, Registry};
 pub use run::record::{MemoryRecorder, Recorder};
