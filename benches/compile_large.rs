@@ -42,7 +42,7 @@ fn compile_large(c: &mut Criterion) {
         let path = dir.join(format!("large_{blocks}.yaml"));
         std::fs::write(&path, diagram(blocks / 4)).unwrap();
         let model = compile_file(&path, &[], &registry).unwrap();
-        assert_eq!(model.blocks.len(), blocks);
+        assert_eq!(model.num_blocks(), blocks);
         group.bench_with_input(BenchmarkId::from_parameter(blocks), &path, |b, path| {
             b.iter(|| compile_file(path, &[], &registry).unwrap())
         });

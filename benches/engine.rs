@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 use blocksim_engine::compile::compile_file;
+use blocksim_engine::compile::options::OptionOverrides;
 use blocksim_engine::run::record::NullRecorder;
 use blocksim_engine::run::sim::simulate_with;
 
@@ -37,7 +38,11 @@ fn fig03(c: &mut Criterion) {
             b.iter_batched(
                 || compile_file(&path, &[], &registry).unwrap(),
                 |mut model| {
-                    model.options.stop = stop;
+                    let horizon = OptionOverrides {
+                        stop: Some(stop),
+                        ..Default::default()
+                    };
+                    model.apply_overrides(&horizon).unwrap();
                     simulate_with(&mut model, &mut NullRecorder, None).unwrap()
                 },
                 criterion::BatchSize::SmallInput,

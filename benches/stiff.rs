@@ -39,7 +39,9 @@ fn stiff(c: &mut Criterion) {
                     b.iter_batched(
                         || compile_file(path, &[], &registry).unwrap(),
                         |mut model| {
-                            model.options.solver = solver;
+                            let mut options = model.options().clone();
+                            options.solver = solver;
+                            model.set_options(options).unwrap();
                             simulate_with(&mut model, &mut NullRecorder, None).unwrap()
                         },
                         criterion::BatchSize::SmallInput,

@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             include_str!("../diagrams/lib/dipdt_disturbance_ff.yaml"),
         );
     let mut sim = Simulation::from_source(source, "fig03.yaml", &blocksim::registry())?;
-    println!("{}", sim.model().name);
+    println!("{}", sim.model().name());
 
     let first = sim.run()?.clone();
     let second = sim.run()?;

@@ -128,7 +128,7 @@ fn linearization(
     at: Option<f64>,
 ) -> Result<(Linearization, f64), String> {
     let mut model = crate::load(file, set)?;
-    let stop = model.options.stop;
+    let stop = model.options().stop;
     let op = match at {
         None => linear::initial_operating_point(&mut model),
         Some(t) => linear::operating_point_at(&mut model, t),
@@ -993,11 +993,11 @@ fn step_response(
         return emit(Some(path), &text);
     }
     let (data, _) = crate::plot::run_to_memory(&mut model, None, None)?;
-    let title = model.name.clone();
+    let title = model.name().to_string();
     let svg = crate::plot::render_svg(
         file,
         &title,
-        model.plot.as_ref(),
+        model.plot(),
         &[crate::plot::PlotRun { label: None, data }],
     )?;
     figure::write(path, &svg)

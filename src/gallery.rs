@@ -171,7 +171,7 @@ pub fn command(args: &GalleryArgs) -> Result<(), String> {
         eprintln!("{line}");
         index.push_str(&format!("- [{0}.svg]({0}.svg): `{line}`\n", r.name));
         // The file's options, checked when it was compiled.
-        let configure = |model: &blocksim_engine::compile::Model| Ok(model.options.clone());
+        let configure = |_: &mut blocksim_engine::compile::Model| Ok(());
         crate::plot::run_family(
             &file,
             &sets,

@@ -231,7 +231,7 @@ impl BlockGraph {
         let mut groups = vec![Group {
             prefix: String::new(),
             name: String::new(),
-            file: model.file.clone(),
+            file: model.file().to_path_buf(),
             depth: 0,
             children: Vec::new(),
             lanes: Vec::new(),
@@ -241,10 +241,10 @@ impl BlockGraph {
             y1: 0.0,
         }];
         let mut group_of: HashMap<String, usize> = HashMap::from([(String::new(), 0)]);
-        let mut specs: Vec<Option<DiagramSpec>> = vec![parse_spec(&model.file)];
-        let mut nodes = Vec::with_capacity(model.info.len());
-        for info in &model.info {
-            let parts: Vec<&str> = info.path.split('/').collect();
+        let mut specs: Vec<Option<DiagramSpec>> = vec![parse_spec(model.file())];
+        let mut nodes = Vec::with_capacity(model.num_blocks());
+        for info in (0..model.num_blocks()).map(|b| model.block(b)) {
+            let parts: Vec<&str> = info.path().split('/').collect();
             let mut g = 0;
             let mut prefix = String::new();
             for part in &parts[..parts.len() - 1] {
@@ -268,7 +268,7 @@ impl BlockGraph {
                                     .unwrap_or(Path::new(""))
                                     .join(f)
                             })
-                            .unwrap_or_else(|| info.at.file.clone());
+                            .unwrap_or_else(|| info.at().file.clone());
                         let ng = groups.len();
                         groups.push(Group {
                             prefix: prefix.clone(),
@@ -299,31 +299,31 @@ impl BlockGraph {
                 }
                 let shown: Vec<String> = f
                     .iter()
-                    .filter(|(k, _)| info.kind != "sum" || k.as_str() != "signs")
+                    .filter(|(k, _)| info.kind() != "sum" || k.as_str() != "signs")
                     .take(2)
                     .map(|(k, v)| format!("{k}: {}", show_value(v)))
                     .collect();
                 (!shown.is_empty()).then(|| shown.join(", "))
             });
             let signs: Option<Vec<String>> = match fields.and_then(|f| f.get("signs")) {
-                Some(Value::Text(s)) if info.kind == "sum" => {
+                Some(Value::Text(s)) if info.kind() == "sum" => {
                     Some(s.chars().map(|c| c.to_string()).collect())
                 }
                 _ => None,
             };
-            let inputs = info.ports.inputs.clone();
+            let inputs = info.ports().inputs.clone();
             let input_labels = match signs {
                 Some(s) if s.len() == inputs.len() => s,
                 _ if inputs.len() > 1 => inputs.clone(),
                 _ => vec![String::new(); inputs.len()],
             };
             nodes.push(Node {
-                path: info.path.clone(),
+                path: info.path().to_string(),
                 name,
-                kind: info.kind.clone(),
+                kind: info.kind().to_string(),
                 param: param.map(|p| shorten(&p)),
                 inputs,
-                outputs: info.ports.outputs.clone(),
+                outputs: info.ports().outputs.clone(),
                 input_labels,
                 group: g,
                 layer: 0,
@@ -372,10 +372,11 @@ impl BlockGraph {
         }
 
         // Wires: one per block input.
-        let mut wires = Vec::with_capacity(model.input_signal.len());
+        let inputs = (0..nodes.len()).map(|b| model.inputs(b).len()).sum();
+        let mut wires = Vec::with_capacity(inputs);
         for b in 0..nodes.len() {
-            for (port, i) in (model.input_offset[b]..model.input_offset[b + 1]).enumerate() {
-                let (from, from_port) = model.signal_owner[model.input_signal[i]];
+            for (port, &signal) in model.inputs(b).iter().enumerate() {
+                let (from, from_port) = model.signal_source(signal);
                 wires.push(Wire {
                     from,
                     from_port,
@@ -386,7 +387,7 @@ impl BlockGraph {
             }
         }
         let mut graph = BlockGraph {
-            title: model.name.clone(),
+            title: model.name().to_string(),
             nodes,
             wires,
             groups,

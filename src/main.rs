@@ -221,7 +221,7 @@ fn load(file: &Path, set: &[String]) -> Result<Model, String> {
     )
     .map_err(|e| e.to_string())?;
     // No result of this command may be written over a file it read.
-    output::protect("a file of the diagram", &model.files);
+    output::protect("a file of the diagram", model.files());
     Ok(model)
 }
 
@@ -251,7 +251,7 @@ fn run(args: RunArgs) -> Result<(), String> {
         )
         .map_err(|e| e.to_string())?;
         // Neither --out nor --plot may be written over a file of the diagram or a run log.
-        output::protect("a file of the diagram", &model.files);
+        output::protect("a file of the diagram", model.files());
         output::protect("the run log of the diagram's rig", rig.take_logs()?);
         Ok::<Model, String>(model)
     };
@@ -260,7 +260,7 @@ fn run(args: RunArgs) -> Result<(), String> {
         if args.view {
             return Err("--view shows one run as it goes: it cannot be combined with --plot or --family (`blocksim view FILE --family ...` overlays a family)".into());
         }
-        let configure = |model: &Model| run_options(model, &args);
+        let configure = |model: &mut Model| apply_run_options(model, &args);
         let (out, plot) = (args.out.as_deref(), args.plot.as_deref());
         let paced = args.live.pacer()?;
         if paced.is_some() && args.family.is_some() {
@@ -281,7 +281,7 @@ fn run(args: RunArgs) -> Result<(), String> {
         let compile = compile_started.elapsed();
         hook.pace_each_step = loaded
             .as_ref()
-            .map(|m| m.discrete.is_empty())
+            .map(|m| m.sample_times().is_empty())
             .unwrap_or(true);
         // That load registered the diagram's files: refuse an output over one before any run.
         if args.family.is_some() && out.is_some_and(|p| p.as_os_str() == "-") {
@@ -324,8 +324,8 @@ fn run(args: RunArgs) -> Result<(), String> {
     let mut model = load(&args.set)?;
     let compile_time = compile_started.elapsed();
     rig.warn_if_unused();
-    model.options = run_options(&model, &args)?;
-    if model.record.is_empty() {
+    apply_run_options(&mut model, &args)?;
+    if model.recorded().len() == 0 {
         blocksim_hw::console::line(&format!(
             "warning: {}: nothing to record (add a `record:` list)",
             args.file.display()
@@ -343,14 +343,14 @@ fn run(args: RunArgs) -> Result<(), String> {
     };
     let mut hook = live::LiveHook {
         pacer,
-        pace_each_step: model.discrete.is_empty(),
+        pace_each_step: model.sample_times().is_empty(),
         started: false,
         status,
     };
     // `--view`: the page is up before the run starts, and every row goes to it as well.
     #[cfg(feature = "view")]
     let mut live_view = match args.view {
-        true => Some(view::live(model.name.clone(), model.plot.clone())?),
+        true => Some(view::live(model.name().to_string(), model.plot().cloned())?),
         false => None,
     };
     let run_started = std::time::Instant::now();
@@ -444,11 +444,8 @@ fn print_stats(
 }
 
 /// The run options: the file's, overridden by the command line and checked as a whole
-/// (`SimOptions::with_overrides`, the one check of overrides).
-fn run_options(
-    model: &Model,
-    args: &RunArgs,
-) -> Result<blocksim_engine::compile::options::SimOptions, String> {
+/// (`Model::apply_overrides`, the one check of overrides), worded as flags.
+fn apply_run_options(model: &mut Model, args: &RunArgs) -> Result<(), String> {
     let overrides = blocksim_engine::compile::options::OptionOverrides {
         stop: args.stop,
         solver: args.solver.clone(),
@@ -460,8 +457,7 @@ fn run_options(
         max_steps: args.max_steps,
     };
     model
-        .options
-        .with_overrides(&overrides)
+        .apply_overrides(&overrides)
         .map_err(|e| e.flag_message())
 }
 
@@ -469,8 +465,8 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
     let model = load(file, set)?;
     let mut out = String::new();
     use std::fmt::Write as _;
-    let o = &model.options;
-    let _ = writeln!(out, "{}: {}", file.display(), model.name);
+    let o = model.options();
+    let _ = writeln!(out, "{}: {}", file.display(), model.name());
     let _ = writeln!(
         out,
         "solver {} from {} to {}, rtol {}, atol {}{}{}",
@@ -485,9 +481,8 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
             .unwrap_or_default()
     );
     let dmin = model
-        .delays
-        .iter()
-        .map(|d| d.delay)
+        .transport_delays()
+        .map(|(_, d)| d.delay)
         .filter(|&d| d > 0.0)
         .fold(f64::INFINITY, f64::min);
     let max_step = if o.solver.is_fixed_step() {
@@ -504,30 +499,32 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
         let _ = writeln!(out, "max step {max_step}");
     }
     let _ = writeln!(out, "\nparameters:");
-    for (name, value) in &model.scope.values {
+    for (name, value) in model.parameters() {
         let _ = writeln!(out, "  {name} = {value}");
     }
     let _ = writeln!(
         out,
         "\n{} blocks, {} states, {} signals, {} zero-crossing functions; execution order:",
-        model.blocks.len(),
+        model.num_blocks(),
         model.num_states(),
         model.num_signals(),
         model.num_zero_crossings()
     );
-    for (k, &b) in model.order.iter().enumerate() {
-        let info = &model.info[b];
-        let inputs: Vec<String> = (model.input_offset[b]..model.input_offset[b + 1])
-            .map(|i| model.signal_name(model.input_signal[i]))
+    for (k, &b) in model.execution_order().iter().enumerate() {
+        let info = model.block(b);
+        let inputs: Vec<String> = model
+            .inputs(b)
+            .iter()
+            .map(|&s| model.signal_name(s))
             .collect();
         let _ = writeln!(
             out,
             "  {:>3}. {} ({}){}{}",
             k + 1,
-            info.path,
-            info.kind,
-            if info.ports.states > 0 {
-                format!(", {} states", info.ports.states)
+            info.path(),
+            info.kind(),
+            if info.ports().states > 0 {
+                format!(", {} states", info.ports().states)
             } else {
                 String::new()
             },
@@ -538,23 +535,27 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
             }
         );
     }
-    if !model.delays.is_empty() {
+    if model.transport_delays().len() > 0 {
         let _ = writeln!(out, "\ntransport delays:");
-        for d in &model.delays {
+        for (b, d) in model.transport_delays() {
             let _ = writeln!(
                 out,
                 "  {}: delay {}, initial output {}",
-                model.info[d.block].path, d.delay, d.initial
+                model.block(b).path(),
+                d.delay,
+                d.initial
             );
         }
     }
-    if !model.discrete.is_empty() {
+    if !model.sample_times().is_empty() {
         let _ = writeln!(out, "\nsample times:");
-        for (b, ts) in &model.discrete {
+        for (b, ts) in model.sample_times() {
             let _ = writeln!(
                 out,
                 "  {}: every {} from offset {}",
-                model.info[*b].path, ts.period, ts.offset
+                model.block(*b).path(),
+                ts.period,
+                ts.offset
             );
         }
     }
@@ -564,45 +565,29 @@ fn check(file: &Path, set: &[String]) -> Result<(), String> {
         out,
         "\nbreakpoints known in advance (the first {LISTED} per block; every jump is followed through the delays while it is sharper than a 5th-derivative discontinuity):"
     );
-    let mut any = false;
-    for (b, block) in model.blocks.iter().enumerate() {
-        let mut after = o.start;
-        let mut times = Vec::new();
-        while let Some(t) = block.next_breakpoint(after) {
-            if t.is_nan() || t <= after || t > o.stop || times.len() == LISTED {
-                break;
+    let known = model.known_breakpoints(LISTED);
+    for k in &known {
+        let images: Vec<String> = k
+            .images
+            .iter()
+            .map(|&(t, via)| format!("{t} (via {})", model.block(via).path()))
+            .collect();
+        let _ = writeln!(
+            out,
+            "  t = {} from {}{}",
+            k.t,
+            model.block(k.block).path(),
+            if images.is_empty() {
+                String::new()
+            } else {
+                format!("; first images {}", images.join(", "))
             }
-            times.push(t);
-            after = t;
-        }
-        for t in times {
-            any = true;
-            let images: Vec<String> = model.downstream_delays[b]
-                .iter()
-                .map(|&d| {
-                    format!(
-                        "{} (via {})",
-                        t + model.delays[d].delay,
-                        model.info[model.delays[d].block].path
-                    )
-                })
-                .collect();
-            let _ = writeln!(
-                out,
-                "  t = {t} from {}{}",
-                model.info[b].path,
-                if images.is_empty() {
-                    String::new()
-                } else {
-                    format!("; first images {}", images.join(", "))
-                }
-            );
-        }
+        );
     }
-    if !any {
+    if known.is_empty() {
         let _ = writeln!(out, "  none");
     }
-    let names: Vec<&str> = model.record.iter().map(|(n, _)| n.as_str()).collect();
+    let names: Vec<&str> = model.recorded().collect();
     let _ = writeln!(
         out,
         "\nrecorded: {}",

@@ -17,7 +17,6 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use blocksim_engine::compile::options::SimOptions;
 use blocksim_engine::compile::Model;
 use blocksim_engine::load::spec::{PanelSpec, PlotSpec};
 use blocksim_engine::run::record::{CsvRecorder, MemoryRecorder, Recorder};
@@ -470,8 +469,8 @@ pub struct RunReport {
 
 /// `blocksim run FILE [--family NAME=v1,...] [--plot out.svg|png|pdf] [--out base.csv]`: run
 /// once per family value (or once), write one CSV per run when `--out` is given, and the plot
-/// when `--plot` is given. `configure` turns a compiled model into its run options (the
-/// command line's `--stop`, `--solver`, ...). `first` is the first run's model with its
+/// when `--plot` is given. `configure` sets a compiled model's run options (the command
+/// line's `--stop`, `--solver`, ...). `first` is the first run's model with its
 /// compile time (or the error compiling it) when the caller compiled it already (a single
 /// run: `run --plot` compiles once), else every run's model comes from `load`. Returns what
 /// each run cost.
@@ -482,7 +481,7 @@ pub fn run_family(
     family: Option<&str>,
     targets: Targets<'_>,
     load: &dyn Fn(&[String]) -> Result<Model, String>,
-    configure: &dyn Fn(&Model) -> Result<SimOptions, String>,
+    configure: &dyn Fn(&mut Model) -> Result<(), String>,
     mut first: Option<Result<(Model, std::time::Duration), String>>,
     mut hook: Option<&mut dyn sim::RunHook>,
 ) -> Result<Vec<RunReport>, String> {
@@ -526,8 +525,8 @@ pub fn run_family(
                 (model, compile_started.elapsed())
             }
         };
-        model.options = configure(&model)?;
-        if model.record.is_empty() {
+        configure(&mut model)?;
+        if model.recorded().len() == 0 {
             return Err(format!(
                 "{}: nothing to record (add a `record:` list)",
                 file.display()
@@ -535,12 +534,12 @@ pub fn run_family(
         }
         if runs.is_empty() {
             // Fail before the first run if the plot asks for a signal that is not recorded.
-            let recorded: Vec<String> = model.record.iter().map(|(n, _)| n.clone()).collect();
+            let recorded: Vec<String> = model.recorded().map(str::to_string).collect();
             if plot.is_some() {
-                check_signals(file, model.plot.as_ref(), &recorded)?;
+                check_signals(file, model.plot(), &recorded)?;
             }
-            title = model.name.clone();
-            plot_spec = model.plot.clone();
+            title = model.name().to_string();
+            plot_spec = model.plot().cloned();
         }
         let csv = match (out, &label) {
             (Some(base), Some(l)) => Some(family_csv_path(base, l)),

@@ -310,7 +310,7 @@ pub fn run_job(job: &Job) -> Outcome {
     let result = catch_unwind(AssertUnwindSafe(|| -> Result<Outcome, String> {
         let mut model = compile_file(&job.file, &job.overrides, &blocksim::registry())
             .map_err(|e| e.to_string())?;
-        crate::output::protect("a file of the diagram", &model.files);
+        crate::output::protect("a file of the diagram", model.files());
         let mut rec = MemoryRecorder::new();
         sim::simulate(&mut model, &mut rec).map_err(|e| e.to_string())?;
         let columns: Vec<(&str, &[f64])> = rec
@@ -656,7 +656,7 @@ fn check_metric_signals(
     let Some(model) = compiled else {
         return Ok(());
     };
-    let recorded: Vec<&str> = model.record.iter().map(|(n, _)| n.as_str()).collect();
+    let recorded: Vec<&str> = model.recorded().collect();
     for (text, m) in texts.iter().zip(metrics) {
         if let Some(s) = m.signals().into_iter().find(|s| !recorded.contains(s)) {
             return Err(format!(

@@ -224,8 +224,10 @@ fn jacobian_from_linear_models_is_the_wired_matrix() {
     )
     .unwrap();
     let state_of = |model: &blocksim_engine::Model, name: &str| {
-        let b = model.info.iter().position(|i| i.path == name).unwrap();
-        model.state_offset[b]
+        let b = (0..model.num_blocks())
+            .find(|&b| model.block(b).path() == name)
+            .unwrap();
+        model.states_of(b).start
     };
     let (i1, i2) = (state_of(&model, "x1"), state_of(&model, "x2"));
     let mut x = vec![0.0; 2];
@@ -347,8 +349,10 @@ fn blocks_without_linear_model_are_differenced_on_their_own() {
     )
     .unwrap();
     let state_of = |model: &blocksim_engine::Model, name: &str| {
-        let b = model.info.iter().position(|i| i.path == name).unwrap();
-        model.state_offset[b]
+        let b = (0..model.num_blocks())
+            .find(|&b| model.block(b).path() == name)
+            .unwrap();
+        model.states_of(b).start
     };
     let (ix, iz, iw) = (
         state_of(&model, "x"),
@@ -585,11 +589,7 @@ fn structural_pattern_covers_every_finite_difference_entry() {
     }
     for (name, mut model) in models {
         let n = model.num_states();
-        let mut x0 = vec![0.0; n];
-        for b in 0..model.blocks.len() {
-            let (s0, s1) = (model.state_offset[b], model.state_offset[b + 1]);
-            model.blocks[b].initial_state(&mut x0[s0..s1]);
-        }
+        let x0 = model.initial_state();
         let pattern = JacobianWork::new(&model).pattern().clone();
         assert_eq!(pattern.n, n, "{name}");
         let mut sys = System::new(&mut model);

@@ -284,7 +284,7 @@ fn fig03_disturbance_step_on_the_reference_model_image() {
         &blocksim::registry(),
     )
     .unwrap();
-    assert_eq!(model.options.rtol, 1e-8);
+    assert_eq!(model.options().rtol, 1e-8);
     let mut rec = MemoryRecorder::new();
     simulate(&mut model, &mut rec).unwrap();
     let dps = |t: f64, tc: f64| {

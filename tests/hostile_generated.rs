@@ -332,7 +332,7 @@ fn exercise(path: &Path, registry: &Registry) {
             return;
         }
     };
-    let mut options = model.options.clone();
+    let mut options = model.options().clone();
     options.stop = options.stop.min(options.start + 1.0);
     options.min_step = Some(options.min_step.unwrap_or(0.0).max(1e-6));
     if let Some(step) = options.step.as_mut() {
@@ -347,7 +347,10 @@ fn exercise(path: &Path, registry: &Registry) {
     if let (Some(min), Some(max)) = (options.min_step, options.max_step) {
         options.max_step = Some(max.max(min));
     }
-    model.options = options;
+    if let Err(e) = model.set_options(options) {
+        assert!(!e.at(path).to_string().is_empty());
+        return;
+    }
     if let Err(e) = simulate_with(&mut model, &mut NullRecorder, None) {
         assert!(!e.to_string().is_empty());
     }
@@ -442,11 +445,11 @@ fn delay_history_stays_bounded_over_long_horizons() {
     let mut segments = Vec::new();
     for stop in [1e3, 1e4] {
         let mut model = compile_file(&path, &[], &registry).unwrap();
-        let mut options = model.options.clone();
+        let mut options = model.options().clone();
         options.stop = stop;
         options.max_step = Some(0.05);
         let mut rec = CountingRecorder(0);
-        model.options = options;
+        model.set_options(options).unwrap();
         let stats = simulate_with(&mut model, &mut rec, None).unwrap();
         assert!(rec.0 as f64 >= stop / 0.05, "{} rows over {stop} s", rec.0);
         segments.push(stats.max_history_segments);

@@ -4,6 +4,7 @@
 //! response predicts.
 
 use blocksim_engine::compile::compile_file_with;
+use blocksim_engine::compile::options::OptionOverrides;
 use blocksim_engine::linear::freq::Complex;
 use blocksim_engine::linear::InputPoint;
 use blocksim_engine::load::spec::{BlockSpec, Inputs, Value};
@@ -102,9 +103,13 @@ fn fig03_sine_matches_the_frequency_response() {
             &edit,
         )
         .unwrap();
-        m.options.rtol = 1e-10;
-        m.options.atol = 1e-12;
-        m.options.output_step = Some(0.01);
+        let tight = OptionOverrides {
+            rtol: Some(1e-10),
+            atol: Some(1e-12),
+            output_step: Some(0.01),
+            ..Default::default()
+        };
+        m.apply_overrides(&tight).unwrap();
         let mut rec = MemoryRecorder::new();
         simulate(&mut m, &mut rec).unwrap();
         let y = rec.column("plant.y").unwrap();

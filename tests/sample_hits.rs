@@ -92,10 +92,8 @@ fn independent_rates_go_in_rate_order() {
     )
     .unwrap();
     let sampled: Vec<&str> = model
-        .sample_order
-        .iter()
-        .filter(|(_, k)| *k != u32::MAX)
-        .map(|(b, _)| model.info[*b].path.as_str())
+        .sample_hit_order()
+        .map(|b| model.block(b).path())
         .collect();
     assert_eq!(sampled, ["fast", "middle", "slow"]);
 }

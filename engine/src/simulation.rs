@@ -114,18 +114,20 @@ impl Simulation {
 
     /// The diagram's top-level parameters and their values, in definition order.
     pub fn parameters(&self) -> Vec<(String, f64)> {
-        let values = &self.model.scope.values;
-        values.iter().map(|(k, v)| (k.clone(), *v)).collect()
+        self.model
+            .parameters()
+            .map(|(name, value)| (name.to_string(), value))
+            .collect()
     }
 
     /// The names of `record:`, in column order.
     pub fn recorded_names(&self) -> Vec<String> {
-        self.model.record.iter().map(|(n, _)| n.clone()).collect()
+        self.model.recorded().map(str::to_string).collect()
     }
 
-    /// The diagram's run options (its `simulation:` section, evaluated).
+    /// The diagram's run options (its `simulation:` section, evaluated; valid).
     pub fn options(&self) -> &SimOptions {
-        &self.model.options
+        self.model.options()
     }
 
     /// The diagram linearized at its initial state (`at: None`) or at the state a run reaches
@@ -237,12 +239,12 @@ impl Simulation {
     /// Every file the diagram was read from (the top file first, then its subsystem files):
     /// what a host watches for changes.
     pub fn files(&self) -> &[PathBuf] {
-        &self.model.files
+        self.model.files()
     }
 
     /// The diagram's `plot:` section, if it has one.
     pub fn plot(&self) -> Option<&crate::load::spec::PlotSpec> {
-        self.model.plot.as_ref()
+        self.model.plot()
     }
 
     /// Tell every block that no run or analysis of this simulation may talk to the outside
@@ -252,12 +254,15 @@ impl Simulation {
         crate::linear::offline(&mut self.model);
     }
 
-    /// The compiled model (signal names, blocks, options).
+    /// The compiled model (its name, blocks, signals, options), read-only.
     pub fn model(&self) -> &Model {
         &self.model
     }
 
-    /// The compiled model, to change its options (`model_mut().options.rtol = 1e-9`).
+    /// The compiled model, to change its options for every later run (through the checks of
+    /// [`Model::set_options`] and [`Model::apply_overrides`]; one run's changes go to
+    /// [`Simulation::run_with`]). [`Simulation::set_parameter`] reads the file's options
+    /// again.
     pub fn model_mut(&mut self) -> &mut Model {
         &mut self.model
     }

@@ -52,7 +52,7 @@ fuzz_target!(|data: &[u8]| {
             return;
         }
     };
-    let mut options = model.options.clone();
+    let mut options = model.options().clone();
     options.stop = options.stop.min(options.start + 1.0);
     options.min_step = Some(options.min_step.unwrap_or(0.0).max(1e-6));
     if let Some(step) = options.step.as_mut() {
@@ -70,7 +70,10 @@ fuzz_target!(|data: &[u8]| {
             options.max_step = Some(max.max(min));
         }
     }
-    model.options = options;
+    if let Err(e) = model.set_options(options) {
+        let _ = e.at(Path::new("diagram.yaml")).to_string();
+        return;
+    }
     if let Err(e) = simulate_with(&mut model, &mut NullRecorder, None) {
         let _ = e.to_string();
     }

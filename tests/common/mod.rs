@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use blocksim_engine::compile::compile_file;
+use blocksim_engine::compile::options::OptionOverrides;
 use blocksim_engine::run::record::MemoryRecorder;
 use blocksim_engine::run::sim::{simulate, RunStats};
 
@@ -48,9 +49,15 @@ pub fn run_diagram(
     let path = diagram(name);
     let mut model = compile_file(&path, &overrides, &registry)
         .unwrap_or_else(|e| panic!("{}: {e} (overrides {overrides:?})", path.display()));
-    model.options.rtol = tight.rtol;
-    model.options.atol = tight.atol;
-    model.options.output_step = Some(tight.output_step);
+    let tight_options = OptionOverrides {
+        rtol: Some(tight.rtol),
+        atol: Some(tight.atol),
+        output_step: Some(tight.output_step),
+        ..Default::default()
+    };
+    model
+        .apply_overrides(&tight_options)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.flag_message()));
     let mut rec = MemoryRecorder::new();
     let stats = simulate(&mut model, &mut rec)
         .unwrap_or_else(|e| panic!("{}: {e} (overrides {overrides:?})", path.display()));

@@ -316,7 +316,7 @@ impl Worker {
         message.insert("type".into(), "result".into());
         message.insert("request".into(), json!(request));
         message.insert("file".into(), self.file.display().to_string().into());
-        message.insert("name".into(), sim.model().name.clone().into());
+        message.insert("name".into(), sim.model().name().into());
         message.insert("panels".into(), Value::Array(panels));
         message.insert("run".into(), main);
         message.insert("stats".into(), stats);

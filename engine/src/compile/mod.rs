@@ -16,8 +16,8 @@ use std::path::{Path, PathBuf};
 
 use petgraph::graph::{DiGraph, NodeIndex};
 
-use crate::block::{Block, Ports, SampleTime};
-use crate::compile::options::SimOptions;
+use crate::block::{Block, Ports, SampleTime, TransportDelay};
+use crate::compile::options::{OptionOverrides, OverrideError, SimOptions};
 use crate::error::{Error, Location, Result};
 use crate::load::expr::Scope;
 use crate::load::registry::Registry;
@@ -26,90 +26,310 @@ use crate::load::{self, Diagram, SignalRef};
 
 /// What the run loop needs to know about a transport delay.
 #[derive(Clone, Debug)]
-pub struct DelayInfo {
-    pub block: usize,
-    pub delay: f64,
-    pub initial: f64,
-    /// Signal index of the delay's input and output.
-    pub input: usize,
-    pub output: usize,
+pub(crate) struct DelayInfo {
+    /// The delay's block.
+    pub(crate) block: usize,
+    /// The delay in seconds, >= 0 (0: a direct-feedthrough wire); a variable delay's largest.
+    pub(crate) delay: f64,
+    /// The output until `start + delay`.
+    pub(crate) initial: f64,
+    /// Signal index of the delay's input.
+    pub(crate) input: usize,
     /// A variable transport delay: the signal of its delay input (`delay` is its largest).
-    pub lag_input: Option<usize>,
+    pub(crate) lag_input: Option<usize>,
 }
 
-/// Names and shapes of one block, for messages and reports.
+/// The name, type, ports and place in its file of one block of a compiled diagram
+/// ([`Model::block`]), for messages and reports.
 #[derive(Clone, Debug)]
 pub struct BlockInfo {
-    pub path: String,
-    pub kind: String,
-    pub ports: Ports,
-    pub at: Location,
+    pub(crate) path: String,
+    pub(crate) kind: String,
+    pub(crate) ports: Ports,
+    pub(crate) at: Location,
 }
 
-/// A compiled diagram.
+impl BlockInfo {
+    /// The block's scoped name: `ctrl/Ci` for block `Ci` of subsystem `ctrl`, as signals and
+    /// messages name it.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// The block's type name as written in the file (`gain`, `transfer_fcn`, ...).
+    pub fn kind(&self) -> &str {
+        &self.kind
+    }
+
+    /// The block's ports: input and output names in port order, its number of states and of
+    /// zero-crossing functions, which inputs it reads directly.
+    pub fn ports(&self) -> &Ports {
+        &self.ports
+    }
+
+    /// Where the block is written (its file and line).
+    pub fn at(&self) -> &Location {
+        &self.at
+    }
+}
+
+/// A switching time a block declares before the run (a step's time, a pulse's edges), with
+/// the images of its jump through the transport delays it reaches first
+/// ([`Model::known_breakpoints`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct KnownBreakpoint {
+    /// The block that switches.
+    pub block: usize,
+    /// When, in seconds.
+    pub t: f64,
+    /// `(t + D, delay block)` for every transport delay of positive `D` the block's output
+    /// reaches without passing through another delay, in delay order: where the jump arrives
+    /// next. The run follows each image further through the delays after it.
+    pub images: Vec<(f64, usize)>,
+}
+
+/// A compiled diagram: the blocks as flat arrays of states, signals and zero crossings with
+/// their execution order, transport delays, sample times and run options, ready to run
+/// ([`crate::run::sim::simulate`]) or linearize ([`crate::linear`]) without any name lookup.
+///
+/// Blocks are numbered `0..num_blocks()` in the order the loader built them, signals
+/// `0..num_signals()` (block by block, each block's outputs in port order) and states
+/// `0..num_states()` the same way. Its options are always valid ([`SimOptions::validate`]):
+/// they change only through [`Model::set_options`] and [`Model::apply_overrides`], which check
+/// them.
 pub struct Model {
-    pub name: String,
-    pub file: PathBuf,
+    pub(crate) name: String,
+    pub(crate) file: PathBuf,
     /// Every file the diagram was read from (canonical; the top level first).
-    pub files: Vec<PathBuf>,
+    pub(crate) files: Vec<PathBuf>,
     /// The evaluated top-level parameters.
-    pub scope: Scope,
-    pub options: SimOptions,
-    pub blocks: Vec<Box<dyn Block>>,
-    pub info: Vec<BlockInfo>,
+    pub(crate) scope: Scope,
+    /// The run options; valid (see the type's documentation).
+    pub(crate) options: SimOptions,
+    pub(crate) blocks: Vec<Box<dyn Block>>,
+    pub(crate) info: Vec<BlockInfo>,
     /// Block `b`'s states are `x[state_offset[b]..state_offset[b + 1]]`.
-    pub state_offset: Vec<usize>,
+    pub(crate) state_offset: Vec<usize>,
     /// Block `b`'s outputs are `signals[output_offset[b]..output_offset[b + 1]]`.
-    pub output_offset: Vec<usize>,
+    pub(crate) output_offset: Vec<usize>,
     /// Block `b`'s inputs are `signals[input_signal[i]]` for `i` in
     /// `input_offset[b]..input_offset[b + 1]`.
-    pub input_offset: Vec<usize>,
-    pub input_signal: Vec<usize>,
+    pub(crate) input_offset: Vec<usize>,
+    pub(crate) input_signal: Vec<usize>,
     /// Block `b`'s zero crossings are `z[zc_offset[b]..zc_offset[b + 1]]`.
-    pub zc_offset: Vec<usize>,
+    pub(crate) zc_offset: Vec<usize>,
     /// The order outputs are computed in (every block, inputs before the blocks that read them
     /// directly).
-    pub order: Vec<usize>,
+    pub(crate) order: Vec<usize>,
     /// Blocks with states, in order.
-    pub stateful: Vec<usize>,
+    pub(crate) stateful: Vec<usize>,
     /// Blocks with zero crossings.
-    pub with_zc: Vec<usize>,
-    pub delays: Vec<DelayInfo>,
+    pub(crate) with_zc: Vec<usize>,
+    pub(crate) delays: Vec<DelayInfo>,
     /// `delay_of[b]` is the index into `delays` of block `b`, if it is one.
-    pub delay_of: Vec<Option<usize>>,
+    pub(crate) delay_of: Vec<Option<usize>>,
     /// Discrete blocks and their sample times.
-    pub discrete: Vec<(usize, SampleTime)>,
+    pub(crate) discrete: Vec<(usize, SampleTime)>,
     /// The order of a sample hit (Simulink's): every block as `(block, index into discrete or
     /// u32::MAX)`, inputs before readers through direct feedthrough *and* through the inputs
     /// of discrete blocks (a hold samples what the hold before it put out at the same hit);
     /// where data do not decide, faster rates first, then the execution order. See
     /// [`sample_order`].
-    pub sample_order: Vec<(usize, u32)>,
+    pub(crate) sample_order: Vec<(usize, u32)>,
     /// For each block: the delays its output reaches without passing through another delay.
-    pub downstream_delays: Vec<Vec<usize>>,
+    pub(crate) downstream_delays: Vec<Vec<usize>>,
     /// For each block: the delays of `downstream_delays[b]` it reaches through direct
     /// feedthrough only (sorted), where a jump of its output arrives still a jump.
-    pub sharp_downstream_delays: Vec<Vec<usize>>,
+    pub(crate) sharp_downstream_delays: Vec<Vec<usize>>,
     /// Recorded signals: (column name, signal index).
-    pub record: Vec<(String, usize)>,
+    pub(crate) record: Vec<(String, usize)>,
     /// Every name a signal answers to -> signal index.
-    pub signal_names: HashMap<String, usize>,
+    pub(crate) signal_names: HashMap<String, usize>,
     /// signal index -> (block, port).
-    pub signal_owner: Vec<(usize, usize)>,
-    pub plot: Option<PlotSpec>,
+    pub(crate) signal_owner: Vec<(usize, usize)>,
+    pub(crate) plot: Option<PlotSpec>,
 }
 
 impl Model {
+    /// The diagram's `name:`, or its file's path when it has none.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The top-level file, as given to the loader (a diagram given as a string is
+    /// [`STRING_DIAGRAM`]).
+    pub fn file(&self) -> &Path {
+        &self.file
+    }
+
+    /// Every file the diagram was read from, canonical, each once: the top file first, then
+    /// its subsystem files. What a host watches for changes, and what a result must never be
+    /// written over.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+
+    /// The top-level parameters (`params:` after `--set` overrides), evaluated, in definition
+    /// order.
+    pub fn parameters(&self) -> impl ExactSizeIterator<Item = (&str, f64)> + '_ {
+        self.scope.values.iter().map(|(k, v)| (k.as_str(), *v))
+    }
+
+    /// The run options: the `simulation:` section evaluated, with any change made since
+    /// through [`Model::set_options`] or [`Model::apply_overrides`]. Always valid.
+    pub fn options(&self) -> &SimOptions {
+        &self.options
+    }
+
+    /// Replace the run options with `options` when they pass [`SimOptions::validate`] (the
+    /// check the file's own options went through); otherwise keep the old ones and say which
+    /// option is at fault and why ([`OverrideError::Invalid`]).
+    pub fn set_options(&mut self, options: SimOptions) -> std::result::Result<(), OverrideError> {
+        options
+            .validate()
+            .map_err(|(option, message)| OverrideError::Invalid { option, message })?;
+        self.options = options;
+        Ok(())
+    }
+
+    /// Apply `overrides` (the command line's `run` flags, a host's keywords) to the run
+    /// options for good, checked as a whole by [`SimOptions::with_overrides`]; on an error the
+    /// options stay as they were.
+    pub fn apply_overrides(
+        &mut self,
+        overrides: &OptionOverrides,
+    ) -> std::result::Result<(), OverrideError> {
+        self.options = self.options.with_overrides(overrides)?;
+        Ok(())
+    }
+
+    /// The names of `record:`, in column order: the columns a run writes after `t`.
+    pub fn recorded(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.record.iter().map(|(name, _)| name.as_str())
+    }
+
+    /// The diagram's `plot:` section, if it has one.
+    pub fn plot(&self) -> Option<&PlotSpec> {
+        self.plot.as_ref()
+    }
+
+    /// How many blocks the diagram has once flattened (`inport`/`outport` markers and
+    /// subsystems are not blocks: they became wires and scoped names).
+    pub fn num_blocks(&self) -> usize {
+        self.blocks.len()
+    }
+
+    /// The name, type, ports and place of block `b` (`b < num_blocks()`, else a panic).
+    pub fn block(&self, b: usize) -> &BlockInfo {
+        &self.info[b]
+    }
+
+    /// The number of continuous states (the length of the state vector `x`).
     pub fn num_states(&self) -> usize {
         *self.state_offset.last().unwrap_or(&0)
     }
 
+    /// The number of signals: every output of every block.
     pub fn num_signals(&self) -> usize {
         *self.output_offset.last().unwrap_or(&0)
     }
 
+    /// The number of zero-crossing functions of all blocks together.
     pub fn num_zero_crossings(&self) -> usize {
         *self.zc_offset.last().unwrap_or(&0)
+    }
+
+    /// Where block `b`'s states are in the state vector `x`: `x[model.states_of(b)]`.
+    pub fn states_of(&self, b: usize) -> std::ops::Range<usize> {
+        self.state_offset[b]..self.state_offset[b + 1]
+    }
+
+    /// Every block's initial state, in state order (`x.len() == num_states()`): the state a
+    /// run starts from.
+    pub fn initial_state(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.num_states()];
+        for (b, block) in self.blocks.iter().enumerate() {
+            block.initial_state(&mut x[self.states_of(b)]);
+        }
+        x
+    }
+
+    /// The signals block `b` reads, one per input port in port order (signal indices: see
+    /// [`Model::signal_source`], [`Model::signal_name`]).
+    pub fn inputs(&self, b: usize) -> &[usize] {
+        &self.input_signal[self.input_offset[b]..self.input_offset[b + 1]]
+    }
+
+    /// The block and output port that drive `signal`.
+    pub fn signal_source(&self, signal: usize) -> (usize, usize) {
+        self.signal_owner[signal]
+    }
+
+    /// The order a run computes the blocks' outputs in: every block once, each after the
+    /// blocks it reads through direct feedthrough.
+    pub fn execution_order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// The transport delays (fixed and variable): `(block, delay)` in block order, the delay
+    /// in seconds (a variable delay's largest) with its initial output.
+    pub fn transport_delays(&self) -> impl ExactSizeIterator<Item = (usize, TransportDelay)> + '_ {
+        self.delays.iter().map(|d| {
+            (
+                d.block,
+                TransportDelay {
+                    delay: d.delay,
+                    initial: d.initial,
+                },
+            )
+        })
+    }
+
+    /// The discrete blocks and their sample times, in block order.
+    pub fn sample_times(&self) -> &[(usize, SampleTime)] {
+        &self.discrete
+    }
+
+    /// The discrete blocks in the order a sample hit updates them (Simulink's): each after
+    /// the blocks whose values at the hit it reads, faster rates first where the wiring does
+    /// not decide, then the execution order.
+    pub fn sample_hit_order(&self) -> impl Iterator<Item = usize> + '_ {
+        self.sample_order
+            .iter()
+            .filter(|&&(_, k)| k != u32::MAX)
+            .map(|&(b, _)| b)
+    }
+
+    /// The switching times the blocks declare before the run (`Block::next_breakpoint` from
+    /// the start time on, up to `stop`), at most `per_block` of each, block by block in
+    /// increasing time, each with its first images through the delays downstream
+    /// ([`KnownBreakpoint::images`]). The run itself asks for them one at a time and follows
+    /// the images to any depth; this is what can be listed in advance (`blocksim check`).
+    pub fn known_breakpoints(&self, per_block: usize) -> Vec<KnownBreakpoint> {
+        let (start, stop) = (self.options.start, self.options.stop);
+        let mut known = Vec::new();
+        for (b, block) in self.blocks.iter().enumerate() {
+            let mut after = start;
+            let mut listed = 0;
+            while let Some(t) = block.next_breakpoint(after) {
+                // A block that does not move past `after` (or answers NaN) ends its list.
+                if t.is_nan() || t <= after || t > stop || listed == per_block {
+                    break;
+                }
+                let images = self.downstream_delays[b]
+                    .iter()
+                    .map(|&d| (t + self.delays[d].delay, self.delays[d].block))
+                    .collect();
+                known.push(KnownBreakpoint {
+                    block: b,
+                    t,
+                    images,
+                });
+                listed += 1;
+                after = t;
+            }
+        }
+        known
     }
 
     /// The signal index of a name (`blk`, `blk.port`, `sub/inner`, a subsystem output).
@@ -117,7 +337,8 @@ impl Model {
         self.signal_names.get(name.trim()).copied()
     }
 
-    /// A display name for a signal index.
+    /// A display name for a signal index: `blk` for a block's first output, `blk.port` for
+    /// the others.
     pub fn signal_name(&self, signal: usize) -> String {
         let (b, p) = self.signal_owner[signal];
         let info = &self.info[b];
@@ -131,7 +352,7 @@ impl Model {
     /// The step and row budgets against what the model itself bounds steps by: every step is
     /// at most the smallest positive delay, and lands on every sample hit. A run that must
     /// overspend a budget fails here, naming the block, before it starts.
-    pub fn check_budgets(&self, options: &SimOptions) -> Result<()> {
+    pub(crate) fn check_budgets(&self, options: &SimOptions) -> Result<()> {
         let delays = self
             .delays
             .iter()
@@ -153,13 +374,6 @@ impl Model {
                 param: Some(param.into()),
                 message,
             })
-    }
-
-    /// Every name a signal can be referred to by, sorted (for "did you mean").
-    pub fn signal_name_list(&self) -> Vec<&str> {
-        let mut names: Vec<&str> = self.signal_names.keys().map(String::as_str).collect();
-        names.sort_unstable();
-        names
     }
 }
 
@@ -217,7 +431,6 @@ pub fn compile_str(
 /// The name a diagram given as a string has in messages.
 pub const STRING_DIAGRAM: &str = "diagram.yaml";
 
-/// Compile a loaded diagram.
 /// For each block, the positive delays its output reaches along wires without passing through
 /// another positive delay (sorted). A traversal per block would be quadratic (a chain of n
 /// sums: each reaches all later ones); instead the sets are computed once per strongly
@@ -331,12 +544,9 @@ pub(crate) fn replace_blocks(model: &mut Model, diagram: Diagram) -> Result<Opti
     if !same {
         return Ok(Some(diagram));
     }
-    let options = SimOptions::from_spec(
-        &diagram.simulation,
-        &diagram.scope,
-        &diagram.file,
-        &diagram.source,
-    )?;
+    let options = SimOptions::from_spec(&diagram.simulation, &diagram.scope, &|option| {
+        diagram.options_at.of(option)
+    })?;
     for leaf in &diagram.blocks {
         check_switching_times(leaf, &options)?;
     }
@@ -368,13 +578,14 @@ fn check_switching_times(leaf: &load::LeafBlock, options: &SimOptions) -> Result
     Ok(())
 }
 
+/// Compile a loaded diagram: evaluate and check its options, lay its blocks out in flat
+/// arrays, refuse an algebraic loop (naming the blocks on one cycle), order the blocks for
+/// outputs and for sample hits, check every transport delay and sample time against the
+/// run's time resolution, and find which delays each block's jumps reach.
 pub fn compile(diagram: Diagram) -> Result<Model> {
-    let options = SimOptions::from_spec(
-        &diagram.simulation,
-        &diagram.scope,
-        &diagram.file,
-        &diagram.source,
-    )?;
+    let options = SimOptions::from_spec(&diagram.simulation, &diagram.scope, &|option| {
+        diagram.options_at.of(option)
+    })?;
     let nb = diagram.blocks.len();
 
     let mut state_offset = Vec::with_capacity(nb + 1);
@@ -487,7 +698,6 @@ pub fn compile(diagram: Diagram) -> Result<Model> {
                 delay: d.delay,
                 initial: d.initial,
                 input: input_signal[input_offset[b]],
-                output: output_offset[b],
                 lag_input: variable.map(|_| input_signal[input_offset[b] + 1]),
             });
         }

@@ -4,7 +4,6 @@ use crate::error::{Error, Location, Result};
 use crate::load::expr::Scope;
 use crate::load::registry::value_to_number;
 use crate::load::spec::{SimulationSpec, Value};
-use crate::load::yaml::SourceMap;
 use crate::suggest::did_you_mean;
 
 /// Which integration method.
@@ -23,8 +22,12 @@ pub enum SolverKind {
 }
 
 impl SolverKind {
+    /// Every solver's name as `simulation: {solver: NAME}` and `--solver` take it, in the
+    /// order messages and the editor schema list them (`ode45` is also read, as `dopri5`).
     pub const NAMES: [&'static str; 5] = ["euler", "rk4", "dopri5", "rodas4", "auto"];
 
+    /// The solver a name stands for: one of [`SolverKind::NAMES`] or `ode45`; None for any
+    /// other text (no trimming, no case folding).
     pub fn parse(name: &str) -> Option<SolverKind> {
         match name {
             "euler" => Some(SolverKind::Euler),
@@ -36,6 +39,7 @@ impl SolverKind {
         }
     }
 
+    /// The solver's name, as in [`SolverKind::NAMES`] (`dopri5` for what `ode45` read).
     pub fn name(self) -> &'static str {
         match self {
             SolverKind::Euler => "euler",
@@ -46,6 +50,8 @@ impl SolverKind {
         }
     }
 
+    /// Whether the method takes one fixed step (`euler`, `rk4`: the options must give
+    /// `step`) rather than choosing its steps by an error estimate.
     pub fn is_fixed_step(self) -> bool {
         !matches!(
             self,
@@ -62,22 +68,31 @@ pub const DEFAULT_MAX_STEPS: u64 = 10_000_000;
 /// of CSV (`output_step` could ask for 27 GB).
 pub const DEFAULT_MAX_ROWS: u64 = 1_000_000;
 
-/// Every solver option, evaluated.
+/// Every solver option, evaluated; times and steps in seconds. A value of this type may hold
+/// anything: [`SimOptions::validate`] says whether it is a valid set, and a
+/// [`crate::compile::Model`] holds only valid ones (its setters check). The defaults
+/// ([`SimOptions::default`]) are what a file without a `simulation:` section runs with.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimOptions {
+    /// Start time (default 0); finite.
     pub start: f64,
+    /// Stop time (default 10); finite, greater than `start`.
     pub stop: f64,
+    /// The integration method (default [`SolverKind::Dopri5`]).
     pub solver: SolverKind,
+    /// Relative tolerance of the adaptive solvers (default 1e-6), in [1e-14, 1).
     pub rtol: f64,
+    /// Absolute tolerance of the adaptive solvers (default 1e-9), positive and finite.
     pub atol: f64,
-    /// Largest step; default `(stop - start) / 50` as Simulink's "auto".
+    /// Largest step; default `(stop - start) / 50` as Simulink's "auto". Like every optional
+    /// step below, positive and finite when given.
     pub max_step: Option<f64>,
     /// A step that would have to go below this is an error (default: none, but never below
-    /// 16 ulps of t).
+    /// 16 ulps of t); at most `max_step`.
     pub min_step: Option<f64>,
     /// First step of the adaptive solver (default: chosen from the derivatives).
     pub initial_step: Option<f64>,
-    /// The fixed step of `euler` and `rk4`.
+    /// The fixed step of `euler` and `rk4` (required by them).
     pub step: Option<f64>,
     /// Record on this uniform grid (from dense output) instead of at every accepted step.
     pub output_step: Option<f64>,
@@ -114,22 +129,14 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
-    /// Evaluate the `simulation:` section in the diagram's scope.
+    /// Evaluate the `simulation:` section in the diagram's scope and check the result
+    /// ([`SimOptions::validate`]); an error names the option and is located by `at(option)`
+    /// (the loader's [`crate::load::OptionLocations::of`]: the option's line in the file).
     pub fn from_spec(
         spec: &SimulationSpec,
         scope: &Scope,
-        file: &std::path::Path,
-        source: &SourceMap,
+        at: &dyn Fn(&str) -> Location,
     ) -> Result<SimOptions> {
-        let at = |option: &str| {
-            Location::new(
-                file,
-                source
-                    .field("simulation", option, option)
-                    .or_else(|| source.entry("simulation", option))
-                    .or_else(|| source.top_key("simulation")),
-            )
-        };
         let number = |option: &str, v: &Option<Value>| -> Result<Option<f64>> {
             match v {
                 None | Some(Value::Null) => Ok(None),
@@ -198,7 +205,10 @@ impl SimOptions {
         Ok(options)
     }
 
-    /// Check ranges and consistency; on failure, the option at fault and why.
+    /// Check ranges and consistency: each field's range (see the fields), `min_step <=
+    /// max_step`, a `step` for a fixed-step solver, and the budgets against what the options
+    /// alone imply (the `output_step` grid's rows, the steps `max_step` or `step` force). On
+    /// failure, the option at fault (its name in `simulation:`) and why.
     pub fn validate(&self) -> std::result::Result<(), (&'static str, String)> {
         let finite = |name: &'static str, v: f64| {
             if v.is_finite() {
@@ -306,7 +316,7 @@ impl SimOptions {
     /// shortest sample time: `what` says which), so the run takes at least span / floor steps
     /// and, recording every step, writes as many rows. Either past its budget is an error
     /// before the run.
-    pub fn check_step_floor(
+    pub(crate) fn check_step_floor(
         &self,
         floor: f64,
         what: &dyn Fn() -> String,
@@ -335,7 +345,8 @@ impl SimOptions {
         Ok(())
     }
 
-    /// The largest step the solver may take.
+    /// The largest step the solver may take, in seconds: `max_step`, or a fiftieth of the
+    /// span when it is not given.
     pub fn effective_max_step(&self) -> f64 {
         self.max_step.unwrap_or((self.stop - self.start) / 50.0)
     }
@@ -348,12 +359,17 @@ impl SimOptions {
 /// [`SimOptions::validate`], the check the file's own options went through.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct OptionOverrides {
+    /// Stop time, in seconds (`--stop`).
     pub stop: Option<f64>,
     /// A solver's name, one of [`SolverKind::NAMES`].
     pub solver: Option<String>,
+    /// Relative tolerance (`--rtol`).
     pub rtol: Option<f64>,
+    /// Absolute tolerance (`--atol`).
     pub atol: Option<f64>,
+    /// The fixed step of `euler` and `rk4`, in seconds (`--step`).
     pub step: Option<f64>,
+    /// The recording grid's spacing, in seconds (`--output-step`).
     pub output_step: Option<f64>,
     /// The row budget; 0 counts as 1.
     pub max_rows: Option<u64>,
@@ -361,15 +377,18 @@ pub struct OptionOverrides {
     pub max_steps: Option<u64>,
 }
 
-/// Why [`SimOptions::with_overrides`] refused the overrides.
+/// Why options were refused: by [`SimOptions::with_overrides`] (overrides) or by
+/// [`crate::compile::Model::set_options`] (a whole set).
 #[derive(Clone, Debug, PartialEq)]
 pub enum OverrideError {
     /// The solver override names no solver.
     UnknownSolver(String),
-    /// The options with the overrides fail [`SimOptions::validate`]: the option at fault (its
-    /// name in `simulation:`) and why.
+    /// The options (with the overrides) fail [`SimOptions::validate`]: the option at fault
+    /// (its name in `simulation:`) and why.
     Invalid {
+        /// The option's name in `simulation:` (`max_step`, `output_step`, ...).
         option: &'static str,
+        /// What is wrong, without the option's name (`must be at least 1`).
         message: String,
     },
 }

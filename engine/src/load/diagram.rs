@@ -60,8 +60,9 @@ pub struct Diagram {
     /// Recorded signals: (name as written, signal).
     pub record: Vec<(String, SignalRef)>,
     pub plot: Option<PlotSpec>,
-    /// Where the top-level file's simulation section and record list are (for errors later).
-    pub source: SourceMap,
+    /// Where the top-level file's `simulation:` options are written (for the compile stage's
+    /// option errors).
+    pub options_at: OptionLocations,
     /// Every file read (canonical paths, the top level first, each once): what the CLI must
     /// never write a result over.
     pub files: Vec<PathBuf>,
@@ -83,6 +84,41 @@ impl Diagram {
         } else {
             format!("{}.{}", block.path, block.ports.outputs[signal.port])
         }
+    }
+}
+
+/// Where each option of the top-level file's `simulation:` section is written, looked up
+/// while the file's text is at hand: the compile stage evaluates and checks the options and
+/// locates its errors with this, without the YAML layer.
+#[derive(Clone, Debug)]
+pub struct OptionLocations {
+    file: PathBuf,
+    /// The line of every option the section writes, by its name.
+    lines: HashMap<String, usize>,
+    /// The section's own line (None: the file has no `simulation:`).
+    section: Option<usize>,
+}
+
+impl OptionLocations {
+    fn from_source(file: &Path, source: &SourceMap) -> OptionLocations {
+        let lines = source
+            .entries("simulation")
+            .filter_map(|(option, _)| {
+                let line = source.field("simulation", option, option)?;
+                Some((option.to_string(), line))
+            })
+            .collect();
+        OptionLocations {
+            file: file.to_path_buf(),
+            lines,
+            section: source.top_key("simulation"),
+        }
+    }
+
+    /// Where `option` is at fault: its line when the section writes it, else the section's
+    /// line, else the file alone (an option left at its default, wrong with another one).
+    pub fn of(&self, option: &str) -> Location {
+        Location::new(&self.file, self.lines.get(option).copied().or(self.section))
     }
 }
 
@@ -257,7 +293,7 @@ pub fn load_from(
         blocks,
         record,
         plot: spec.plot.clone(),
-        source,
+        options_at: OptionLocations::from_source(path, &source),
         signals,
         files: loader.files,
     })

@@ -288,6 +288,15 @@ impl SourceMap {
         self.children.get(section)?.get(name).copied()
     }
 
+    /// The entries directly under the top-level `section` (block style, or a flow map on the
+    /// section's own line) with their lines, in no particular order.
+    pub fn entries<'a>(&'a self, section: &str) -> impl Iterator<Item = (&'a str, usize)> + 'a {
+        self.children
+            .get(section)
+            .into_iter()
+            .flat_map(|entries| entries.iter().map(|(name, &line)| (name.as_str(), line)))
+    }
+
     /// Line of field `field` of the entry `name` under `section` (same line for a flow map).
     pub fn field(&self, section: &str, name: &str, field: &str) -> Option<usize> {
         let entry = self.entry(section, name)?;

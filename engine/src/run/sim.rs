@@ -188,8 +188,8 @@ pub fn simulate(model: &mut Model, recorder: &mut dyn Recorder) -> Result<RunSta
     simulate_with(model, recorder, None)
 }
 
-/// Run a compiled model with its options ([`Model::options`]: change them there, e.g. with
-/// [`SimOptions::with_overrides`]) and an optional hook.
+/// Run a compiled model with its options ([`Model::options`]: change them with
+/// [`Model::set_options`] or [`Model::apply_overrides`]) and an optional hook.
 pub fn simulate_with(
     model: &mut Model,
     recorder: &mut dyn Recorder,
@@ -232,19 +232,23 @@ pub(crate) fn simulate_recording(
     simulate_inner(model, overrides, recorder, hook)
 }
 
-/// The run: the model's options with `overrides`, checked as a whole
-/// ([`SimOptions::with_overrides`]: options changed in the model since it was compiled are
-/// checked here, by the same routine).
+/// The run: the model's options (valid: [`Model::options`]), with `overrides` applied and
+/// checked as a whole when there are any ([`SimOptions::with_overrides`]), then the budgets
+/// against the model's own step bounds (its delays and sample times).
 fn simulate_inner(
     model: &mut Model,
     overrides: &OptionOverrides,
     recorder: &mut dyn Recorder,
     hook: Option<&mut dyn RunHook>,
 ) -> Result<(RunStats, OperatingPoint)> {
-    let options = model
-        .options
-        .with_overrides(overrides)
-        .map_err(|e| e.at(&model.file))?;
+    let options = if *overrides == OptionOverrides::default() {
+        model.options().clone()
+    } else {
+        model
+            .options()
+            .with_overrides(overrides)
+            .map_err(|e| e.at(model.file()))?
+    };
     model.check_budgets(&options)?;
     // A compiled model may run again: every run starts from the blocks as built.
     for block in &mut model.blocks {
