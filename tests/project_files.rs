@@ -270,3 +270,32 @@ fn the_engine_modules_import_each_other_without_a_cycle() {
     let cycle = find_cycle(&with_cycle).expect("load -> run -> compile -> load");
     assert_eq!(cycle.first(), cycle.last());
 }
+
+/// Issue #14: the compile stage evaluates the `simulation:` options and words their errors with
+/// the lines the loader looked up (`load::OptionLocations`), never through the YAML layer.
+#[test]
+fn the_compile_stage_does_not_read_the_yaml_layer() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("engine/src/compile");
+    let mut files = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "rs") {
+            continue;
+        }
+        files += 1;
+        let text = std::fs::read_to_string(&path).unwrap();
+        let code: String = text
+            .lines()
+            .map(|l| l.split("//").next().unwrap())
+            .collect::<Vec<_>>()
+            .join("\n");
+        for needle in ["yaml::", "SourceMap"] {
+            assert!(
+                !code.contains(needle),
+                "{} uses `{needle}`: the compile stage takes option locations from the loaded Diagram",
+                path.display()
+            );
+        }
+    }
+    assert!(files >= 2, "no compile stage files under {}", dir.display());
+}
