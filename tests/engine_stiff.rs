@@ -335,8 +335,10 @@ fn a_keyed_linear_model_is_asked_again_only_when_its_key_changes() {
     )
     .unwrap();
     let state_of = |model: &blocksim_engine::Model, name: &str| {
-        let b = model.info.iter().position(|i| i.path == name).unwrap();
-        model.state_offset[b]
+        let b = (0..model.num_blocks())
+            .find(|&b| model.block(b).path() == name)
+            .unwrap();
+        model.states_of(b).start
     };
     let (ik, ip) = (state_of(&model, "k"), state_of(&model, "p"));
     let mut sys = System::new(&mut model);

@@ -23,6 +23,7 @@
 // Our one error type carries the file, line, block and message of a fault; it lives on the cold
 // path, and keeping it a plain enum keeps construction and matching simple.
 #![allow(clippy::result_large_err)]
+#![warn(missing_docs)]
 
 pub mod block;
 pub mod compile;
