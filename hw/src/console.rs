@@ -2,7 +2,7 @@
 //!
 //! `eprintln!` panics when stderr cannot be written (the reader of a pipe went away, the
 //! terminal or ssh session closed): on the way to the rig's safe state that panic would leave
-//! the bulb on. Every message of the live path goes through [`line`] instead, which reports
+//! the bulb on. Every message of the live path goes through [`line()`] instead, which reports
 //! whether the line went out and otherwise carries on.
 
 use std::io::Write;

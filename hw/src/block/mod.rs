@@ -15,7 +15,7 @@
 //! zero-order hold into a continuous model): it adds about half a sample period of effective
 //! lag that the linear model does not show. For `tom1a` the model is the one the block is
 //! configured with (the `sim` backend's rig), whatever its backend: the hardware cannot be
-//! asked for its linearization. An analysis puts the block [`Block::offline`] first, so a run to
+//! asked for its linearization. An analysis puts the block [`Block::offline`](blocksim_engine::Block::offline) first, so a run to
 //! the operating point (`--at T`) serves that model in-process and never opens the serial port
 //! or the TCP connection, nor writes the run log; the mode says which backend was not opened.
 
