@@ -468,6 +468,8 @@ fn apply_run_options(model: &mut Model, args: &RunArgs) -> Result<(), String> {
 
 fn check(file: &Path, set: &[String]) -> Result<(), String> {
     let model = load(file, set)?;
+    // What `run` would refuse before it starts, `check` refuses too.
+    model.check_budgets().map_err(|e| e.to_string())?;
     let mut out = String::new();
     use std::fmt::Write as _;
     let o = model.options();

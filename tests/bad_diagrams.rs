@@ -177,3 +177,38 @@ fn every_bad_diagram_fails_cleanly() {
         failures.join("\n")
     );
 }
+
+/// `blocksim check` refuses what `run` would refuse before it starts: a delay or a sample time
+/// that makes the run overspend its step budget. The expected message and location are the
+/// catalogue's own headers for those files (`run`'s wording, checked above), derived there from
+/// the closed form: a step of at most 1e-9 over [0, 10] is at least 10^10 steps, one of at most
+/// 1e-5 over [0, 1000] at least 10^8, both above the default budget of 10^7.
+#[test]
+fn check_refuses_a_step_budget_the_run_would_overspend() {
+    for name in [
+        "delay_below_step_budget.yaml",
+        "sample_time_below_step_budget.yaml",
+    ] {
+        let case = cases()
+            .into_iter()
+            .find(|c| c.path.file_name().is_some_and(|f| f == name))
+            .unwrap_or_else(|| panic!("the catalogue lacks {name}"));
+        assert!(case.args.is_empty(), "{name}: the check takes no run flags");
+        let output = Command::new(env!("CARGO_BIN_EXE_blocksim"))
+            .arg("check")
+            .arg(&case.path)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{name}: {stderr}");
+        assert!(stderr.starts_with("error: "), "{name}: {stderr}");
+        assert!(stderr.contains(&case.expect), "{name}: {stderr}");
+        let at = case.at.as_deref().expect("located");
+        assert!(has_location(&stderr, at), "{name}: {stderr}");
+        assert!(
+            output.stdout.is_empty(),
+            "{name}: a refused check prints no listing"
+        );
+    }
+}

@@ -227,10 +227,7 @@ fn jacobian_from_linear_models_is_the_wired_matrix() {
     )
     .unwrap();
     let state_of = |model: &blocksim_engine::Model, name: &str| {
-        let b = (0..model.num_blocks())
-            .find(|&b| model.block(b).path() == name)
-            .unwrap();
-        model.states_of(b).start
+        model.states_of(model.block_named(name).unwrap()).start
     };
     let (i1, i2) = (state_of(&model, "x1"), state_of(&model, "x2"));
     let mut x = vec![0.0; 2];
@@ -335,10 +332,7 @@ fn a_keyed_linear_model_is_asked_again_only_when_its_key_changes() {
     )
     .unwrap();
     let state_of = |model: &blocksim_engine::Model, name: &str| {
-        let b = (0..model.num_blocks())
-            .find(|&b| model.block(b).path() == name)
-            .unwrap();
-        model.states_of(b).start
+        model.states_of(model.block_named(name).unwrap()).start
     };
     let (ik, ip) = (state_of(&model, "k"), state_of(&model, "p"));
     let mut sys = System::new(&mut model);
@@ -460,10 +454,7 @@ fn blocks_without_linear_model_are_differenced_on_their_own() {
     )
     .unwrap();
     let state_of = |model: &blocksim_engine::Model, name: &str| {
-        let b = (0..model.num_blocks())
-            .find(|&b| model.block(b).path() == name)
-            .unwrap();
-        model.states_of(b).start
+        model.states_of(model.block_named(name).unwrap()).start
     };
     let (ix, iz, iw) = (
         state_of(&model, "x"),

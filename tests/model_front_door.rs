@@ -32,8 +32,8 @@ fn model() -> Model {
 }
 
 fn index(model: &Model, path: &str) -> usize {
-    (0..model.num_blocks())
-        .find(|&b| model.block(b).path() == path)
+    model
+        .block_named(path)
         .unwrap_or_else(|| panic!("no block `{path}`"))
 }
 
@@ -234,4 +234,17 @@ fn set_parameter_locates_option_errors_as_compile_does() {
     );
     // Refused: the simulation keeps its previous values.
     assert_eq!(sim.options().rtol, 1e-8);
+}
+
+/// `block_named` answers the index whose `block` has that name, for each of the six blocks
+/// written in `DIAGRAM`, and `None` for a name the diagram does not have.
+#[test]
+fn block_named_is_the_inverse_of_block_path() {
+    let model = model();
+    assert_eq!(model.num_blocks(), 6);
+    for b in 0..model.num_blocks() {
+        assert_eq!(model.block_named(model.block(b).path()), Some(b));
+    }
+    assert_eq!(model.block_named("nope"), None);
+    assert_eq!(model.block_named("g/u"), None);
 }

@@ -219,6 +219,12 @@ impl Model {
         self.blocks.len()
     }
 
+    /// The index of the block with scoped name `path` (`ctrl/Ci`), for [`Model::block`],
+    /// [`Model::inputs`] and [`Model::states_of`]; `None` when the diagram has no such block.
+    pub fn block_named(&self, path: &str) -> Option<usize> {
+        self.info.iter().position(|info| info.path == path)
+    }
+
     /// The name, type, ports and place of block `b` (`b < num_blocks()`, else a panic).
     pub fn block(&self, b: usize) -> &BlockInfo {
         &self.info[b]
@@ -349,10 +355,17 @@ impl Model {
         }
     }
 
-    /// The step and row budgets against what the model itself bounds steps by: every step is
-    /// at most the smallest positive delay, and lands on every sample hit. A run that must
-    /// overspend a budget fails here, naming the block, before it starts.
-    pub(crate) fn check_budgets(&self, options: &SimOptions) -> Result<()> {
+    /// The model's step and row budgets (`max_steps`, `max_rows` of its options) against what
+    /// the model itself bounds steps by: every step is at most the smallest positive delay,
+    /// and lands on every sample hit. A run with these options that must overspend a budget
+    /// fails with this error, naming the block, before it starts; `blocksim check` reports it
+    /// the same way without running.
+    pub fn check_budgets(&self) -> Result<()> {
+        self.check_budgets_with(&self.options)
+    }
+
+    /// [`Model::check_budgets`] with a run's own options (the model's, overridden for one run).
+    pub(crate) fn check_budgets_with(&self, options: &SimOptions) -> Result<()> {
         let delays = self
             .delays
             .iter()

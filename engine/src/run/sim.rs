@@ -253,7 +253,7 @@ fn simulate_inner(
             .with_overrides(overrides)
             .map_err(|e| e.at(model.file()))?
     };
-    model.check_budgets(&options)?;
+    model.check_budgets_with(&options)?;
     // A compiled model may run again: every run starts from the blocks as built.
     for block in &mut model.blocks {
         block.reset();
